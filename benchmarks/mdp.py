@@ -1,8 +1,8 @@
-"""Benchmark: grid MDP construction and sound maximum reachability against Storm (seed §5; contract §6).
+"""Benchmark: grid MDP construction and sound maximum reachability against Storm ([PPFM §5]; [spec §6]).
 
 For each grid size n (default 100, 300, 1000) a random map is generated directly as cell labels: about 15 %
 obstacle cells at random plus four obstacle boxes, the goal in the corner opposite to the start cell (0, 0).
-The objective is the seed's ``!obstacle U goal1`` with the seed's noise (0.8 intended, 0.1 to each side).
+The objective is the report's ``!obstacle U goal1`` with the report's noise (0.8 intended, 0.1 to each side).
 
 Reported per size: seconds to build the MDP from labels, to build it from geometry with ``grid_mdp`` (the
 built-in fig3 map at cell side 1/n, through shapely), the solver's stages, Storm's model-checking seconds
@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from ltlplan import scenarios
-from ltlplan.mdp import GridMDP, grid_mdp, grid_mdp_from_labels
-from ltlplan.solvers import max_reachability
+from ltlplan.mdp.grid import GridMDP, grid_mdp, grid_mdp_from_labels
+from ltlplan.mdp.reachability import max_reachability
 
 LABEL_SETS = [frozenset({"free"}), frozenset({"obstacle"}), frozenset({"goal1"})]
 

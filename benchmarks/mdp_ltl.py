@@ -1,9 +1,9 @@
-"""Benchmark: full LTL on the grid MDP (product, accepting end components, solve) against Storm (seed §5.2).
+"""Benchmark: full LTL on the grid MDP (product, accepting end components, solve) against Storm ([PPFM §5.2]).
 
 The map is n × n cells (default 300) given directly as labels: about 15 % obstacle cells drawn at random,
 a 3-cell wide obstacle-free band along the border (so that the goals can be shuttled between without risk
 and the values are not all 0), goal1 and goal2 as 3 × 3 blocks in opposite corners, the start in the
-middle. The formula is the surveillance task ``G !obstacle & G F goal1 & G F goal2`` with the seed's noise
+middle. The formula is the surveillance task ``G !obstacle & G F goal1 & G F goal2`` with the report's noise
 (0.8 intended, 0.1 to each side).
 
 Reported: our seconds per stage (automaton + product, accepting end components, sound reachability solve)
@@ -22,9 +22,9 @@ import time
 import numpy as np
 from mdp import storm_model  # the sibling benchmark: benchmarks/ is on sys.path when run from there
 
-from ltlplan.automaton import parity_automaton
-from ltlplan.mdp import GridMDP, grid_mdp_from_labels
-from ltlplan.product_mdp import build_product, solve_product, universal_memory
+from ltlplan.automata import parity_automaton
+from ltlplan.mdp.grid import GridMDP, grid_mdp_from_labels
+from ltlplan.mdp.product import build_product, solve_product, universal_memory
 
 FORMULA = "G !obstacle & G F goal1 & G F goal2"
 STORM_PROPERTY = 'Pmax=? [ (G !"obstacle") & (G F "goal1") & (G F "goal2") ]'

@@ -1,6 +1,6 @@
-"""Benchmark: LTL planning on the seed's example (seed §4.4) at growing roadmap sizes.
+"""Benchmark: LTL planning on the report's example ([PPFM §4.4]) at growing roadmap sizes.
 
-The map is the built-in reconstruction of seed Fig. 1, the formula the seed's
+The map is the built-in reconstruction of [PPFM Fig. 1], the formula the report's
 ``G(!obstacle & F goal1 & F goal2 & F goal3)`` (or ``--formula``). For each m (default 1,000, 10,000,
 100,000) the radius is r = sqrt(17 / (π m)), about 17 neighbours per vertex in the free space. Reported per
 size: the roadmap's vertices and edges, the product's reachable states and edges, the lasso search's
@@ -28,10 +28,10 @@ import numpy as np
 from scipy.sparse import csgraph
 
 from ltlplan import scenarios
-from ltlplan.automaton import buchi_automaton
-from ltlplan.planner import plan_on_transition_system
-from ltlplan.product import ProductGraph, build_product
-from ltlplan.roadmap import build_roadmap
+from ltlplan.automata import buchi_automaton
+from ltlplan.planning.planner import plan_on_transition_system
+from ltlplan.planning.product import ProductGraph, build_product
+from ltlplan.roadmap.prm import build_roadmap
 
 SEED_FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
 

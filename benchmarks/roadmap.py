@@ -1,4 +1,4 @@
-"""Benchmark: the modified PRM (seed §4.1, Algorithm 1) on fig1 at growing sample counts.
+"""Benchmark: the modified PRM ([PPFM §4.1], Algorithm 1) on fig1 at growing sample counts.
 
 r is chosen for a mean degree of about ``--neighbours`` (17): a disc of radius r = sqrt(k / (π m)) holds k
 of m uniform samples of the unit square. Prints a markdown table.
@@ -12,8 +12,8 @@ import argparse
 import math
 import time
 
-from ltlplan.roadmap import build_roadmap
-from ltlplan.scenarios import load
+from ltlplan.roadmap.prm import build_roadmap
+from ltlplan.world.builtins import load
 
 
 def run(scenario: str, m: int, neighbours: float, seed: int) -> dict:

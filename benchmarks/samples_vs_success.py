@@ -1,7 +1,7 @@
-"""Samples versus success: how many PRM samples uniform and LTL-guided sampling need (seed §4.1.1, §4.3).
+"""Samples versus success: how many PRM samples uniform and LTL-guided sampling need ([PPFM §4.1.1, §4.3]).
 
-For every scenario × sampler × m on a log grid and many seeds, the roadmap of seed §4.1 is built with m
-samples, the cheapest accepting lasso of T × B is searched (seed §4.3), and the run counts as a success
+For every scenario × sampler × m on a log grid and many seeds, the roadmap of [PPFM §4.1] is built with m
+samples, the cheapest accepting lasso of T × B is searched ([PPFM §4.3]), and the run counts as a success
 when a plan exists. The script reports the success rate with Wilson 95 % intervals, the median cost of
 the plans found and the median seconds per run, and the smallest m at which each sampler reaches 90 %
 success (with the ratio uniform / guided) as a markdown table.
@@ -17,7 +17,7 @@ over an existing Dask cluster with ``--scheduler ADDRESS``. Outputs, under ``--o
   scenario, with the Wilson intervals shaded.
 
 Once a sampler succeeds on every seed at ``--stop-after-full`` consecutive grid points of a scenario, its
-larger m are not run (its curve ends there; probabilistic completeness, seed §4.3, says it stays near 1).
+larger m are not run (its curve ends there; probabilistic completeness, [PPFM §4.3], says it stays near 1).
 Example::
 
     python benchmarks/samples_vs_success.py --seeds 100 --out benchmarks/results
@@ -56,17 +56,17 @@ class BenchmarkScenario:
     note: str = ""
 
     def path(self) -> str:
-        """The scenario as :func:`ltlplan.scenario.load_scenario` takes it (a file path or a built-in)."""
+        """The scenario as :func:`~ltlplan.world.scenario.load_scenario` takes it (a path or a built-in)."""
         candidate = SCENARIO_DIR / self.source
         return str(candidate) if candidate.suffix in (".yaml", ".yml", ".json") else self.source
 
 
-# The scenario schema has no formula key (contract §1), so formula and radius live here.
+# The scenario schema has no formula key ([spec §1]), so formula and radius live here.
 SCENARIOS: dict[str, BenchmarkScenario] = {
     s.name: s
     for s in (
         BenchmarkScenario("fig1", "fig1", "G(!obstacle & F goal1 & F goal2 & F goal3)", 0.2,
-                          "the seed's Fig. 1 example (built-in), seed §4.4"),
+                          "the report's Fig. 1 example (built-in), [PPFM §4.4]"),
         BenchmarkScenario("narrow_passage", "narrow_passage.yaml", "G !obstacle & G F goal1 & G F home", 0.12,
                           "a 0.03 gap through a wall 0.1 thick"),
         BenchmarkScenario("small_goals", "small_goals.yaml",
@@ -90,7 +90,7 @@ SCENARIOS: dict[str, BenchmarkScenario] = {
 
 @functools.lru_cache(maxsize=32)
 def _region_map(source: str):
-    from ltlplan.scenario import load_scenario
+    from ltlplan.world.scenario import load_scenario
 
     return load_scenario(source)
 
@@ -101,9 +101,9 @@ def run_task(task: tuple[str, str, str, float, str, int, int, float | None]) -> 
     ``task`` is ``(scenario name, scenario source, formula, radius, sampler, m, seed, search_budget)``,
     plain data so that it pickles to any worker.
     """
-    from ltlplan.planner import plan_on_transition_system
-    from ltlplan.roadmap import build_roadmap
-    from ltlplan.sampling import guided_roadmap
+    from ltlplan.planning.planner import plan_on_transition_system
+    from ltlplan.roadmap.guided import guided_roadmap
+    from ltlplan.roadmap.prm import build_roadmap
 
     name, source, formula, radius, sampler, m, seed, budget = task
     region_map = _region_map(source)

@@ -1,47 +1,52 @@
 """ltlplan: robot motion planning from linear temporal logic specifications.
 
-Two flows, after the seed report "Path Planning Using Formal Methods":
+Two flows, after the report *Path Planning Using Formal Methods* [PPFM]:
 
-* without uncertainty (seed §4): scenario → :class:`RegionMap` → PRM roadmap (:func:`build_roadmap`) →
+* without uncertainty [PPFM §4]: scenario → :class:`RegionMap` → roadmap (:func:`build_roadmap`) →
   :class:`TransitionSystem` × Büchi automaton → cheapest accepting lasso → :class:`Plan`;
-* with uncertainty (seed §5): :class:`RegionMap` → :class:`GridMDP` (:func:`grid_mdp`) × deterministic
+* with uncertainty [PPFM §5]: :class:`RegionMap` → :class:`GridMDP` (:func:`grid_mdp`) × deterministic
   automaton → sound maximum-probability synthesis → :class:`Policy`.
 
-Suggested alias: ``import ltlplan as lp``::
+The subpackages follow that flow: :mod:`ltlplan.world` (regions, scenario files, built-in maps),
+:mod:`ltlplan.motion` (robot models), :mod:`ltlplan.roadmap` (sampling, the PRM roadmap, transition
+systems), :mod:`ltlplan.automata` (Spot), :mod:`ltlplan.planning` (product, lasso search, plans),
+:mod:`ltlplan.mdp` (grid MDPs, solvers, policies), :mod:`ltlplan.experiments` and :mod:`ltlplan.viz`.
+The names below are loaded on first use, so ``import ltlplan`` loads neither OMPL nor Spot.
 
-    region_map = lp.load_scenario("fig1")
-    plan = lp.plan(region_map, "G(!obstacle & F goal1 & F goal2 & F goal3)", samples=100, radius=0.2)
-    plan.verify(); plan.plot()
-
-    policy = lp.synthesize(lp.grid_mdp(lp.scenarios.fig3(), cell=0.1), "!obstacle U goal1")
-    policy.probability, policy.simulate(1000).success_rate
+Examples
+--------
+>>> import ltlplan as lp
+>>> region_map = lp.load_scenario("fig1")
+>>> plan = lp.plan(region_map, "G(!obstacle & F goal1 & F goal2 & F goal3)",
+...                samples=100, radius=0.2, seed=0)
+>>> plan.found, plan.optimal, bool(plan.verify())
+(True, True, True)
+>>> policy = lp.synthesize(lp.grid_mdp(lp.scenarios.fig3(), cell=0.1), "!obstacle U goal1")
+>>> round(policy.probability, 4)
+0.8041
 """
 
-from ltlplan import scenarios
+from ltlplan._lazy import install_moved_module_finder, lazy_exports
 from ltlplan.errors import InputError
-from ltlplan.mdp import GridMDP, grid_mdp
-from ltlplan.planner import plan
-from ltlplan.policy import Policy, synthesize
-from ltlplan.regions import Region, RegionMap
-from ltlplan.results import Plan
-from ltlplan.roadmap import build_roadmap
-from ltlplan.scenario import load_scenario
-from ltlplan.transys import TransitionSystem
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-__all__ = [
-    "GridMDP",
-    "InputError",
-    "Plan",
-    "Policy",
-    "Region",
-    "RegionMap",
-    "TransitionSystem",
-    "build_roadmap",
-    "grid_mdp",
-    "load_scenario",
-    "plan",
-    "scenarios",
-    "synthesize",
-]
+_EXPORTS = {
+    "GridMDP": "ltlplan.mdp.grid",
+    "grid_mdp": "ltlplan.mdp.grid",
+    "Plan": "ltlplan.planning.plan",
+    "plan": "ltlplan.planning.planner",
+    "Policy": "ltlplan.mdp.policy",
+    "synthesize": "ltlplan.mdp.policy",
+    "Region": "ltlplan.world.regions",
+    "RegionMap": "ltlplan.world.regions",
+    "build_roadmap": "ltlplan.roadmap.prm",
+    "load_scenario": "ltlplan.world.scenario",
+    "TransitionSystem": "ltlplan.roadmap.transys",
+    "scenarios": "ltlplan.world.builtins:",
+}
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+install_moved_module_finder()
+
+__all__ = ["InputError", *sorted(_EXPORTS)]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 
 class InputError(ValueError):
-    """Bad user input: a scenario, formula or parameter that ltlplan refuses (contract §1, §4, §5).
+    """Bad user input: a scenario, formula or parameter that ltlplan refuses ([spec §1, §4, §5]).
 
     Parameters
     ----------

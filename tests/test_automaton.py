@@ -1,4 +1,4 @@
-"""The Spot adapter: formula checks, Büchi and parity tables, word acceptance (contract §4)."""
+"""The Spot adapter: formula checks, Büchi and parity tables, word acceptance ([spec §4])."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import spot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ltlplan.automaton import (
+from ltlplan.automata import (
     accepts_lasso,
     buchi_automaton,
     evaluate,

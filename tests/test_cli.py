@@ -1,4 +1,4 @@
-"""The command line (contract §7): exit statuses, JSON shape, bad input refused cleanly."""
+"""The command line ([spec §7]): exit statuses, JSON shape, bad input refused cleanly."""
 
 from __future__ import annotations
 

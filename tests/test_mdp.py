@@ -1,4 +1,4 @@
-"""Tests of the grid MDP abstraction (seed §5.1, §5.3; contract §5) and its PRISM / Storm exports."""
+"""Tests of the grid MDP abstraction ([PPFM §5.1, §5.3]; [spec §5]) and its PRISM / Storm exports."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ltlplan.errors import InputError
-from ltlplan.mdp import ACTIONS, grid_mdp, grid_mdp_from_labels, grid_transitions
-from ltlplan.scenario import load_scenario
-from ltlplan.solvers import max_reachability
+from ltlplan.mdp.grid import ACTIONS, grid_mdp, grid_mdp_from_labels, grid_transitions
+from ltlplan.mdp.reachability import max_reachability
+from ltlplan.world.scenario import load_scenario
 
 
 def scenario(regions, bounds=((0.0, 1.0), (0.0, 1.0)), initial=(0.05, 0.05)):
@@ -29,7 +29,7 @@ def cells_with(mdp, proposition) -> set[tuple[int, int]]:
 
 
 def reference_labels(region_map, shape, cell_size, over=("obstacle",)):
-    """Contract §5's rule, cell by cell with scalar shapely calls (the slow, obvious form)."""
+    """[spec §5]'s rule, cell by cell with scalar shapely calls (the slow, obvious form)."""
     nx, ny = shape
     hx, hy = cell_size
     lo = region_map.bounds[:, 0]
@@ -55,7 +55,7 @@ def reference_labels(region_map, shape, cell_size, over=("obstacle",)):
 
 
 def reference_transitions(nx, ny, p_i, p_s):
-    """Contract §5's outcomes, state by state (dense, small grids only)."""
+    """[spec §5]'s outcomes, state by state (dense, small grids only)."""
     S = nx * ny
     P = np.zeros((4 * S, S))
     moves = {"right": (1, 0), "up": (0, 1), "left": (-1, 0), "down": (0, -1)}
@@ -111,7 +111,7 @@ def test_initial_cell_rectangular_and_offset_domain():
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Labels (seed §5.1 K)
+# Labels ([PPFM §5.1] K)
 
 
 def test_grid_aligned_decimal_geometry_comes_out_exactly_as_drawn():
@@ -228,7 +228,7 @@ def test_transitions_equal_reference(nx, ny, p_i, frac):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Bad input (contract §5)
+# Bad input ([spec §5])
 
 
 @pytest.mark.parametrize("kwargs, source, match", [

@@ -1,7 +1,7 @@
 """The walkthrough notebooks under ``notebooks/`` execute top to bottom in a fresh kernel.
 
 Each notebook checks its own numbers against independent references as it goes (``assert`` cells: the
-seed's rejected u–v edge against shapely's boundary crossings, the grid values against the seed's LP and
+report's rejected u–v edge against shapely's boundary crossings, the grid values against the report's LP and
 Storm, simulated success rates against Wilson intervals, the benchmark's files against their own rows), so
 executing them without an error is a real test. On top of that these tests check that the committed
 notebooks carry no outputs and no machine-specific paths, that no cell writes to stderr, that the key

@@ -1,5 +1,5 @@
 """Tests of planning end to end: ``plan()``, ``Plan.verify``, ``Plan.to_json_dict``, ``Plan.plot``
-(seed §4.3–4.4; contract §4, §7)."""
+([PPFM §4.3–4.4]; [spec §4, §7])."""
 
 import dataclasses
 import json
@@ -11,13 +11,13 @@ from hypothesis import strategies as st
 from spot_reference import spot_nonempty
 
 from ltlplan.errors import InputError
-from ltlplan.planner import _shortest_period, plan, plan_on_transition_system
-from ltlplan.results import Plan, PlanCheck, PlanVerificationError
-from ltlplan.roadmap import build_roadmap
-from ltlplan.scenario import load_scenario
-from ltlplan.transys import TransitionSystem
+from ltlplan.planning.plan import Plan, PlanCheck, PlanVerificationError
+from ltlplan.planning.planner import _shortest_period, plan, plan_on_transition_system
+from ltlplan.roadmap.prm import build_roadmap
+from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.world.scenario import load_scenario
 
-SEED_FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"  # seed §4.4
+SEED_FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"  # [PPFM §4.4]
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +37,7 @@ def test_seed_example_plan_is_found_optimal_and_verifies(fig1_plan):
     assert set(p.seconds) == {"roadmap", "automaton", "product", "search"}
     assert (p.samples, p.radius, p.seed, p.sampler) == (150, 0.2, 3, "uniform")
     assert p.automaton_states == 4 and p.product_states > 0 and p.product_edges > 0
-    # The cycle visits all three goals, never an obstacle (seed §4.4).
+    # The cycle visits all three goals, never an obstacle ([PPFM §4.4]).
     labels = set().union(*(p.transition_system.labels[v] for v in p.cycle_states))
     assert {"goal1", "goal2", "goal3"} <= labels and "obstacle" not in labels
 
@@ -187,7 +187,7 @@ def test_verify_catches_a_long_segment(fig1_plan):
 
 
 def test_verify_catches_a_non_simple_segment(fig1):
-    """A hand-made T on fig1 whose edge crosses the thin wall R5 twice (contract §2)."""
+    """A hand-made T on fig1 whose edge crosses the thin wall R5 twice ([spec §2])."""
     ts = TransitionSystem.from_arrays([[0.38, 0.55], [0.47, 0.55]], [[0, 1]], [{"free"}, {"free"}],
                                       fig1.propositions, region_map=fig1)
     p = plan_on_transition_system(ts, "G free")

@@ -1,4 +1,4 @@
-"""Tests of policy synthesis, simulation, JSON and drawing on grid MDPs (seed §5.2–5.3; contract §6–§7)."""
+"""Tests of policy synthesis, simulation, JSON and drawing on grid MDPs ([PPFM §5.2–5.3]; [spec §6–§7])."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from ltlplan import scenarios
 from ltlplan.errors import InputError
-from ltlplan.mdp import grid_mdp, grid_mdp_from_labels
-from ltlplan.policy import Policy, synthesize, wilson_interval
+from ltlplan.mdp.grid import grid_mdp, grid_mdp_from_labels
+from ltlplan.mdp.policy import Policy, synthesize, wilson_interval
 
 FREE, OBSTACLE, GOAL = frozenset({"free"}), frozenset({"obstacle"}), frozenset({"goal1"})
 SETS = [FREE, OBSTACLE, GOAL]
@@ -89,7 +89,7 @@ def test_initial_cell_in_the_goal_is_decided():
 
 def test_general_formulas_go_to_the_single_dispatch_point(monkeypatch):
     """Only reach-avoid formulas are solved here; every other one goes to the product-MDP synthesis."""
-    import ltlplan.product_mdp
+    import ltlplan.mdp.product
 
     calls = []
 
@@ -97,7 +97,7 @@ def test_general_formulas_go_to_the_single_dispatch_point(monkeypatch):
         calls.append((formula, epsilon, method))
         return "product policy"
 
-    monkeypatch.setattr(ltlplan.product_mdp, "synthesize_ltl", fake)
+    monkeypatch.setattr(ltlplan.mdp.product, "synthesize_ltl", fake)
     mdp = grid_mdp(scenarios.fig3(), cell=0.1)
     assert synthesize(mdp, "G F goal1", epsilon=1e-4, method="lp") == "product policy"
     assert len(calls) == 1 and calls[0][1:] == (1e-4, "lp")

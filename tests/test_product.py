@@ -1,9 +1,9 @@
-"""Tests of the product T × B and of the cheapest-lasso search (seed §4.3; contract §4).
+"""Tests of the product T × B and of the cheapest-lasso search ([PPFM §4.3]; [spec §4]).
 
 Exact answers first (a 3-state system × a 2-state automaton by hand, the shape where "shortest path to
 an accepting state, then its shortest cycle" loses), then properties: optimality against an all-pairs
-brute force built independently of ``ltlplan.product``, completeness against Spot's own emptiness check,
-the lasso rules of contract §4, and the budgeted search's certified lower bound.
+brute force built independently of ``ltlplan.planning.product``, completeness against Spot's own
+emptiness check, the lasso rules of [spec §4], and the budgeted search's certified lower bound.
 """
 
 import itertools
@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from scipy.sparse import csgraph
 from spot_reference import spot_nonempty
 
-from ltlplan.automaton import buchi_automaton
-from ltlplan.product import build_product, cheapest_lasso, product_arrays
-from ltlplan.transys import TransitionSystem
+from ltlplan.automata import buchi_automaton
+from ltlplan.planning.product import build_product, cheapest_lasso, product_arrays
+from ltlplan.roadmap.transys import TransitionSystem
 
 GF_B = np.zeros((2, 2, 2), dtype=bool)  # "G F b" by hand: reading {b} to 1 (accepting), else to 0
 GF_B[0, :, 0] = True
@@ -69,7 +69,7 @@ def brute_force(num_ts, edges, lengths, label_index, table, q_init, accepting):
 
 
 def check_lasso_rules(product, lasso, arcs, initial, accepting):
-    """Contract §4 on the product: a walk from an initial state, a cycle through an accepting state."""
+    """[spec §4] on the product: a walk from an initial state, a cycle through an accepting state."""
     glob = product.states
     prefix, cycle = glob[lasso.prefix], glob[lasso.cycle]
     assert len(cycle) >= 1
@@ -139,7 +139,7 @@ def test_build_product_uses_spot_automaton_and_target_labels():
 
 
 def test_entering_the_cycle_elsewhere_beats_path_then_cycle():
-    """Contract §4's counterexample shape: s -1- u -0.5- p -0.4- v, accepting p (label b), G F b.
+    """[spec §4]'s counterexample shape: s -1- u -0.5- p -0.4- v, accepting p (label b), G F b.
 
     "Shortest path to p, then p's shortest cycle" costs 1.5 + 2 * 0.4 = 2.3; entering the cycle at u and
     walking u -> p -> u costs 1 + 2 * 0.5 = 2.0, the optimum.
@@ -276,7 +276,7 @@ def test_zero_budget_on_many_candidates_is_not_proven_but_consistent():
 
 def dense_brute_force(points, edges, label_index, table, q_init, accepting):
     """Vectorized all-pairs brute force for medium products: every (e, p) pair, with e = p the shortest
-    cycle through p. The product is built here densely, independently of ltlplan.product."""
+    cycle through p. The product is built here densely, independently of ltlplan.planning.product."""
     n, Q = len(points), table.shape[1]
     A = np.full((n, n), np.inf)
     lengths = np.linalg.norm(points[edges[:, 1]] - points[edges[:, 0]], axis=1)
@@ -375,7 +375,7 @@ def test_determinism():
 
 def test_many_small_accepting_components():
     """A star of goal pairs under F G goal1: hundreds of accepting SCCs, most pruned without being built."""
-    from ltlplan.planner import plan_on_transition_system
+    from ltlplan.planning.planner import plan_on_transition_system
 
     pairs = 400
     n = 1 + 2 * pairs

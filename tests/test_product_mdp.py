@@ -1,4 +1,4 @@
-"""Full LTL on the grid MDP: product, end components, accepting ECs, finite-memory policies (seed §5.2).
+"""Full LTL on the grid MDP: product, end components, accepting ECs, finite-memory policies ([PPFM §5.2]).
 
 References: a loop-based product and a brute-force (all subsets) end-component enumeration on tiny random
 MDPs; Storm's own LTL model checking on random small grids; exact answers on a hand-computed 3 × 2 grid.
@@ -17,10 +17,10 @@ import spot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ltlplan.automaton import parity_automaton
+from ltlplan.automata import parity_automaton
 from ltlplan.errors import InputError
-from ltlplan.mdp import grid_mdp_from_labels
-from ltlplan.product_mdp import (
+from ltlplan.mdp.grid import grid_mdp_from_labels
+from ltlplan.mdp.product import (
     accepting_end_components,
     build_product,
     finite_memory_document,
@@ -41,7 +41,7 @@ FORMULAS = [
     "F G goal1",                             # persistence
     "G(goal1 -> F goal2)",                   # response
     "(!goal2 U goal1) & F goal2",            # sequencing
-    "!obstacle U goal1",                     # reach-avoid (seed §5.3)
+    "!obstacle U goal1",                     # reach-avoid ([PPFM §5.3])
     "F G goal1 & G F goal2",                 # parity with three priorities
     "G F goal1 | F G goal2",
     "goal1 R !obstacle",
@@ -167,7 +167,7 @@ def storm_values(model, formula: str) -> np.ndarray:
 
 
 def start_values(policy) -> np.ndarray:
-    """(S,) the value of each cell as start: memory after reading the cell's own label (contract §6)."""
+    """(S,) the value of each cell as start: memory after reading the cell's own label ([spec §6])."""
     memory = policy.memory_next[policy.memory_initial, policy.mdp.label_index]
     return policy.values[memory, np.arange(policy.mdp.num_states)]
 
@@ -483,7 +483,7 @@ def test_bad_formula_is_input_error():
 
 
 def test_reach_avoid_same_numbers_through_both_paths():
-    from ltlplan.policy import synthesize
+    from ltlplan.mdp.policy import synthesize
 
     for seed in range(3):
         mdp = random_grid(seed, shape=(6, 5))

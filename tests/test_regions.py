@@ -1,4 +1,4 @@
-"""Labels and simple edges of RegionMap (seed §3, §4.1.3; contract §1–§2).
+"""Labels and simple edges of RegionMap ([PPFM §3, §4.1.3]; [spec §1–§2]).
 
 Known answers first (hand-checked segments on fig1 and small maps), then the batch form against the
 exact scalar reference on random maps, with end points on region vertices, edges and faces.
@@ -10,7 +10,7 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ltlplan.regions import Region, RegionMap
+from ltlplan.world.regions import Region, RegionMap
 
 UNIT2 = np.array([[0.0, 1.0], [0.0, 1.0]])
 UNIT3 = np.array([[0.0, 1.0], [0.0, 1.0], [0.0, 1.0]])

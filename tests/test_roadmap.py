@@ -1,4 +1,4 @@
-"""Tests of the modified PRM (seed §4.1, Algorithm 1; contract §3) and its drawing."""
+"""Tests of the modified PRM ([PPFM §4.1], Algorithm 1; [spec §3]) and its drawing."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 from ltlplan.errors import InputError
-from ltlplan.regions import Region, RegionMap
-from ltlplan.roadmap import RoadmapBuilder, build_roadmap
-from ltlplan.transys import TransitionSystem
+from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
+from ltlplan.roadmap.transys import TransitionSystem
 from ltlplan.viz.roadmap import plot_roadmap
+from ltlplan.world.regions import Region, RegionMap
 
 LABELS = (("obstacle",), ("goal1",), ("goal2",), ("goal1", "goal2"))
 SETTINGS = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -169,7 +169,7 @@ def test_growing_in_batches_checks_new_pairs_only_and_stays_exact(region_map, ba
 
 
 def test_fig1_with_the_seeds_parameters_equals_brute_force(fig1):
-    # Seed §4.4: 100 samples, r = 0.2, on the reconstruction of Fig. 1.
+    # [PPFM §4.4]: 100 samples, r = 0.2, on the reconstruction of Fig. 1.
     ts = build_roadmap(fig1, 100, 0.2, seed=0)
     assert ts.num_states == 101
     assert_roadmap_invariants(ts, fig1)
@@ -229,7 +229,7 @@ def test_duplicate_points_are_distinct_vertices_joined_by_an_edge():
 
 
 def test_seed_example_edge_through_an_obstacle_is_rejected():
-    # Seed Fig. 1: u inside the ball around v, but [v, u] crosses the obstacle's boundary twice.
+    # [PPFM Fig. 1]: u inside the ball around v, but [v, u] crosses the obstacle's boundary twice.
     region_map = unit_map([Region.from_box("R5", {"obstacle"}, [[0.45, 0.55], [0.2, 0.8]])],
                           initial=(0.4, 0.5))
     with RoadmapBuilder(region_map, 0.2) as builder:
@@ -293,7 +293,7 @@ def test_stats_record_parameters_and_stage_seconds():
     assert s["edges"] == ts.num_edges and s["candidate_pairs"] >= ts.num_edges
     assert set(s["seconds"]) == {"sampling", "neighbour_search", "edge_checks", "labels", "total"}
     assert all(v >= 0 for v in s["seconds"].values())
-    assert json.loads(json.dumps(s)) == s  # goes into the plan JSON as is (contract §7)
+    assert json.loads(json.dumps(s)) == s  # goes into the plan JSON as is ([spec §7])
 
 
 def test_zero_samples_gives_x0_alone():
@@ -337,8 +337,8 @@ def test_no_output_on_stderr_from_ompl_or_nanobind(tmp_path):
     script = tmp_path / "build.py"
     script.write_text(textwrap.dedent("""
         import numpy as np
-        from ltlplan.regions import Region, RegionMap
-        from ltlplan.roadmap import RoadmapBuilder, build_roadmap
+        from ltlplan.world.regions import Region, RegionMap
+        from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
 
         region_map = RegionMap(bounds=np.array([[0.0, 1.0], [0.0, 1.0]]), initial=np.array([0.1, 0.1]),
                                regions=(Region.from_box("O", {"obstacle"}, [[0.3, 0.6], [0.3, 0.6]]),))

@@ -1,4 +1,4 @@
-"""Tests of LTL-guided sampling and the anytime planner (seed §4.1.1, §4.3; contract §3, §4)."""
+"""Tests of LTL-guided sampling and the anytime planner ([PPFM §4.1.1, §4.3]; [spec §3, §4])."""
 
 from __future__ import annotations
 
@@ -10,13 +10,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ltlplan import scenarios
-from ltlplan.automaton import buchi_automaton
+from ltlplan.automata import buchi_automaton
 from ltlplan.errors import InputError
-from ltlplan.planner import plan_on_transition_system
-from ltlplan.product import build_product, cheapest_lasso
-from ltlplan.regions import Region, RegionMap
-from ltlplan.roadmap import RoadmapBuilder, build_roadmap
-from ltlplan.sampling import (
+from ltlplan.planning.planner import plan_on_transition_system
+from ltlplan.planning.product import build_product, cheapest_lasso
+from ltlplan.roadmap.guided import (
     COMPONENTS,
     AutomatonGuide,
     GuidanceShares,
@@ -29,7 +27,9 @@ from ltlplan.sampling import (
     plan_until_found,
     product_reachability,
 )
-from ltlplan.scenario import load_scenario
+from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
+from ltlplan.world.regions import Region, RegionMap
+from ltlplan.world.scenario import load_scenario
 
 SETTINGS = settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FIG1_FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
@@ -305,7 +305,7 @@ def test_same_seed_same_roadmap(fig1):
 
 
 def test_guided_roadmap_has_exactly_the_contract_edges(fig1):
-    """Only the samples are biased: the edges are still every simple pair within r (contract §3)."""
+    """Only the samples are biased: the edges are still every simple pair within r ([spec §3])."""
     ts = guided_roadmap(fig1, FIG1_FORMULA, 80, 0.2, seed=4)
     with RoadmapBuilder(fig1, 0.2, seed=0) as builder:
         builder.add_points(ts.points[1:])

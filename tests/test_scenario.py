@@ -1,4 +1,4 @@
-"""Scenario files, their validation, the built-in scenarios and region plots (contract §1)."""
+"""Scenario files, their validation, the built-in scenarios and region plots ([spec §1])."""
 
 import copy
 import json
@@ -13,14 +13,14 @@ from hypothesis import strategies as st
 
 from ltlplan import scenarios
 from ltlplan.errors import InputError
-from ltlplan.regions import Region, RegionMap
-from ltlplan.scenario import (
+from ltlplan.viz.regions import GOAL_COLOR, OBSTACLE_COLOR, OTHER_COLOR, plot_region_map
+from ltlplan.world.regions import Region, RegionMap
+from ltlplan.world.scenario import (
     load_scenario,
     proposition_problem,
     region_map_from_dict,
     region_map_to_dict,
 )
-from ltlplan.viz.regions import GOAL_COLOR, OBSTACLE_COLOR, OTHER_COLOR, plot_region_map
 
 BASE = {
     "name": "t",
@@ -319,7 +319,7 @@ def test_fig1_goals_are_reachable_through_wide_corridors(fig1):
 
 
 def test_fig1_is_solvable_with_more_samples_but_not_trivially(fig1):
-    """With the seed's 100 samples and r = 0.2 some roadmaps miss a goal; with 400 none does."""
+    """With the report's 100 samples and r = 0.2 some roadmaps miss a goal; with 400 none does."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree

@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 from ltlplan.errors import InputError
-from ltlplan.solvers import max_reachability
+from ltlplan.mdp.reachability import max_reachability
 
 
 def _policy_value(P: sp.csr_matrix, row_start: np.ndarray, choice: np.ndarray, target: np.ndarray,

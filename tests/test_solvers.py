@@ -1,4 +1,4 @@
-"""Tests of the sound maximum-reachability solvers (seed §5.2; contract §6): exact answers and Storm."""
+"""Tests of the sound maximum-reachability solvers ([PPFM §5.2]; [spec §6]): exact answers and Storm."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ltlplan.errors import InputError
-from ltlplan.mdp import grid_mdp_from_labels
-from ltlplan.solvers import max_reach_prob0, max_reach_prob1, max_reachability
+from ltlplan.mdp.grid import grid_mdp_from_labels
+from ltlplan.mdp.reachability import max_reach_prob0, max_reach_prob1, max_reachability
 
 stormpy = pytest.importorskip("stormpy")
 

@@ -13,8 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ltlplan.automaton import formula_propositions
-from ltlplan.scenario import load_scenario
+from ltlplan.automata import formula_propositions
+from ltlplan.world.scenario import load_scenario
 
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "samples_vs_success.py"
 

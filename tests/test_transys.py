@@ -1,4 +1,4 @@
-"""Tests of the transition system T (seed Def. 2.1, §4.2) and its JSON / NuSMV exports (seed §4.3)."""
+"""Tests of the transition system T ([PPFM Def. 2.1], §4.2) and its JSON / NuSMV exports ([PPFM §4.3])."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ltlplan.automaton import to_smv_formula
+from ltlplan.automata import to_smv_formula
 from ltlplan.errors import InputError
-from ltlplan.regions import Region, RegionMap
-from ltlplan.roadmap import build_roadmap
-from ltlplan.transys import TransitionSystem
+from ltlplan.roadmap.prm import build_roadmap
+from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.world.regions import Region, RegionMap
 
 SETTINGS = settings(max_examples=25, deadline=None)
 PROPS = ("free", "goal1", "goal2", "obstacle")
@@ -117,7 +117,7 @@ def test_label_sets_leave_out_regions_without_vertices():
     assert "goal1" in ts.propositions
 
 
-# -- JSON (contract §7) ---------------------------------------------------------------------------------
+# -- JSON ([spec §7]) ---------------------------------------------------------------------------------
 
 
 def test_json_round_trip_of_a_roadmap():
@@ -165,7 +165,7 @@ def test_from_json_dict_refuses_bad_objects(data, message):
     assert info.value.source == "roadmap"
 
 
-# -- NuSMV (seed §4.3) ----------------------------------------------------------------------------------
+# -- NuSMV ([PPFM §4.3]) ----------------------------------------------------------------------------------
 
 
 @SETTINGS

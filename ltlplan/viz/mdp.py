@@ -1,4 +1,4 @@
-"""Drawing grid-MDP policies: value heat map, policy arrows, start cell, simulated runs (seed Figs. 3–5)."""
+"""Drawing grid-MDP policies: value heat map, policy arrows, start cell, simulated runs ([PPFM Figs. 3–5])."""
 
 from __future__ import annotations
 
@@ -10,14 +10,14 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Rectangle
 
-from ltlplan.mdp import ACTION_DIRECTIONS
+from ltlplan.mdp.grid import ACTION_DIRECTIONS
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ltlplan.mdp import GridMDP
-    from ltlplan.policy import Policy, SimulationResult
+    from ltlplan.mdp.grid import GridMDP
+    from ltlplan.mdp.policy import Policy, SimulationResult
 
-START_COLOR = "#ffd700"          # seed Fig. 3: q0 in yellow
-SATISFIED_COLOR = "#1f77b4"      # seed Fig. 5 (a): blue
+START_COLOR = "#ffd700"          # [PPFM Fig. 3]: q0 in yellow
+SATISFIED_COLOR = "#1f77b4"      # [PPFM Fig. 5 (a)]: blue
 VIOLATED_COLOR = "#ff7f0e"
 
 
@@ -30,7 +30,7 @@ def _extent(mdp: GridMDP) -> tuple[float, float, float, float]:
 
 def plot_grid(mdp: GridMDP, ax: Axes | None = None, *, regions: bool = True, grid_lines: bool = True,
               start: bool = True) -> Axes:
-    """Draw the grid of seed Fig. 3: the regions, the cell lines and the start cell q0 in yellow."""
+    """Draw the grid of [PPFM Fig. 3]: the regions, the cell lines and the start cell q0 in yellow."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     x0, x1, y0, y1 = _extent(mdp)
@@ -56,7 +56,7 @@ def plot_grid(mdp: GridMDP, ax: Axes | None = None, *, regions: bool = True, gri
 
 
 def plot_values(policy: Policy, ax: Axes | None = None, cmap: str = "viridis", colorbar: bool = True) -> Axes:
-    """Draw the value of every cell as a start (contract §6) as a heat map."""
+    """Draw the value of every cell as a start ([spec §6]) as a heat map."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     x0, x1, y0, y1 = _extent(policy.mdp)
@@ -68,7 +68,7 @@ def plot_values(policy: Policy, ax: Axes | None = None, cmap: str = "viridis", c
 
 
 def plot_arrows(policy: Policy, ax: Axes | None = None, color: str = "black", max_cells: int = 4000) -> Axes:
-    """Draw the action of every cell (seed Fig. 4) as an arrow; cells without action get none."""
+    """Draw the action of every cell ([PPFM Fig. 4]) as an arrow; cells without action get none."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     mdp = policy.mdp
@@ -86,7 +86,7 @@ def plot_arrows(policy: Policy, ax: Axes | None = None, color: str = "black", ma
 
 
 def plot_trajectory(trajectory: dict, ax: Axes, color: str, label: str | None = None) -> Axes:
-    """Draw one simulated run through the cell centres (seed Fig. 5)."""
+    """Draw one simulated run through the cell centres ([PPFM Fig. 5])."""
     pts = np.asarray(trajectory["points"])
     ax.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=2.0, ms=3, label=label, zorder=6)
     ax.plot(pts[-1, 0], pts[-1, 1], marker="X", color=color, ms=10, zorder=7)
@@ -95,17 +95,17 @@ def plot_trajectory(trajectory: dict, ax: Axes, color: str, label: str | None = 
 
 def plot_policy(policy: Policy, ax: Axes | None = None, *, simulation: SimulationResult | None = None,
                 values: bool = True, arrows: bool = True, regions: bool = True, legend: bool = True) -> Axes:
-    """Draw a policy as in seed Figs. 3–5: regions, value heat map, policy arrows, start cell in yellow
+    """Draw a policy as in [PPFM Figs. 3–5]: regions, value heat map, policy arrows, start cell in yellow
     and, given a simulation, one satisfying (blue) and one violating (orange) run.
 
     Parameters
     ----------
     policy
-        The policy (:class:`ltlplan.policy.Policy`).
+        The policy (:class:`ltlplan.mdp.policy.Policy`).
     ax
         Axes to draw on; a new figure when None.
     simulation
-        A :class:`ltlplan.policy.SimulationResult`; its first satisfying and first violating sample runs
+        A :class:`ltlplan.mdp.policy.SimulationResult`; its first satisfying and first violating sample runs
         are drawn.
     values, arrows, regions, legend
         Which layers to draw.

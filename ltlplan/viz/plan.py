@@ -1,4 +1,4 @@
-"""Drawing of plans over their roadmap and map, as seed Fig. 2 (f)."""
+"""Drawing of plans over their roadmap and map, as [PPFM Fig. 2 (f)]."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from matplotlib.axes import Axes
 from ltlplan.viz.roadmap import plot_roadmap
 
 if TYPE_CHECKING:
-    from ltlplan.results import Plan
+    from ltlplan.planning.plan import Plan
 
 
 def _arrows(ax: Axes, path: np.ndarray, color: str, size: float) -> None:
@@ -37,12 +37,12 @@ def _arrows(ax: Axes, path: np.ndarray, color: str, size: float) -> None:
 def plot_plan(plan: Plan, ax: Axes | None = None, *, show_roadmap: bool = True,
               prefix_color: str = "tab:cyan", cycle_color: str = "tab:blue", linewidth: float = 2.0,
               arrow_size: float | None = None, title: bool = True) -> Axes:
-    """Draw a plan as seed Fig. 2 (f): regions, the roadmap faint, the prefix and the cycle with arrows.
+    """Draw a plan as [PPFM Fig. 2 (f)]: regions, the roadmap faint, the prefix and the cycle with arrows.
 
     Parameters
     ----------
     plan
-        The plan (:func:`ltlplan.planner.plan`).
+        The plan (:func:`ltlplan.planning.planner.plan`).
     ax
         Axes to draw into; a new figure when None.
     show_roadmap
@@ -65,7 +65,7 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, show_roadmap: bool = True,
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> from ltlplan.planner import plan
+    >>> from ltlplan.planning.planner import plan
     >>> ax = plot_plan(plan("fig1", "G(!obstacle & F goal1 & F goal2 & F goal3)", samples=150, seed=1))
     >>> len(ax.lines) >= 2
     True

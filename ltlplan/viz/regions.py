@@ -1,4 +1,4 @@
-"""Drawing a RegionMap with matplotlib (the environment of seed §3, as in seed Fig. 1 and Fig. 3)."""
+"""Drawing a RegionMap with matplotlib (the environment of [PPFM §3], as in [PPFM Fig. 1 a]nd Fig. 3)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from matplotlib.patches import PathPatch, Rectangle
 from matplotlib.path import Path
 from shapely.geometry.polygon import orient
 
-from ltlplan.regions import Region, RegionMap
+from ltlplan.world.regions import Region, RegionMap
 
 OBSTACLE_COLOR = "#d62728"
 GOAL_COLOR = "#2ca02c"
@@ -35,7 +35,7 @@ def _polygon_path(geom: shapely.Polygon) -> Path:
 
 
 def plot_region_map(region_map: RegionMap, ax: Axes | None = None, show_names: bool = True) -> Axes:
-    """Draw the regions of a map, its box D and x0 (seed §3, Fig. 1).
+    """Draw the regions of a map, its box D and x0 ([PPFM §3], Fig. 1).
 
     Obstacles are red, goals (labels starting with ``goal``) green, other labelled regions a neutral
     blue, the free region white. For n > 2 the map is drawn projected on its first two axes (boxes become

@@ -1,4 +1,4 @@
-"""Drawing of PRM roadmaps / transition systems over their map (seed Fig. 1, Fig. 2 (a)-(e))."""
+"""Drawing of PRM roadmaps / transition systems over their map ([PPFM Fig. 1], Fig. 2 (a)-(e))."""
 
 from __future__ import annotations
 
@@ -6,14 +6,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 
-from ltlplan.regions import RegionMap
-from ltlplan.transys import TransitionSystem
+from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.world.regions import RegionMap
 
 
 def plot_roadmap(ts: TransitionSystem, ax: Axes | None = None, region_map: RegionMap | None = None, *,
                  edge_alpha: float = 0.35, edge_color: str = "0.25", edge_width: float = 0.6,
                  show_vertices: bool = True, vertex_size: float | None = None) -> Axes:
-    """Draw the roadmap of seed §4.1 (Fig. 1, Fig. 2): the map, the edges and the vertices.
+    """Draw the roadmap of [PPFM §4.1] (Fig. 1, Fig. 2): the map, the edges and the vertices.
 
     All edges are one ``Line2D`` whose segments are separated by NaN breaks: matplotlib builds and draws
     that in ~4 s for fig1's 843,000 edges at m = 10⁵, where a ``LineCollection`` (one ``Path`` per segment)
@@ -23,7 +23,7 @@ def plot_roadmap(ts: TransitionSystem, ax: Axes | None = None, region_map: Regio
     Parameters
     ----------
     ts
-        The transition system (``ltlplan.roadmap.build_roadmap``).
+        The transition system (``ltlplan.roadmap.prm.build_roadmap``).
     ax
         Axes to draw into; a new figure when None.
     region_map

@@ -1,10 +1,10 @@
-"""Finite-memory policies on the grid MDP, their synthesis and simulation (seed §5.2, §5.3; contract §6–§7).
+"""Finite-memory policies on the grid MDP, their synthesis and simulation ([PPFM §5.2, §5.3]; [spec §6–§7]).
 
 A :class:`Policy` is a finite-memory controller: a memory state ``m`` (for full LTL, the state of a
 deterministic automaton; for reach-avoid formulas, one memory state) updated on the label of every visited
 cell, and an action per (memory, cell). Memoryless reach-avoid is the case ``M == 1``.
 
-Reading convention (contract §4): the memory reads the label of every visited cell, the initial one
+Reading convention ([spec §4]): the memory reads the label of every visited cell, the initial one
 included, so at the start the memory is ``memory_next[memory_initial, label_index[q0]]``.
 """
 
@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ltlplan.mdp import GridMDP
+from ltlplan.mdp.grid import GridMDP
 
 
 @dataclass
 class SimulationResult:
-    """Outcome of simulating a policy on its MDP (seed §5.3, Fig. 5).
+    """Outcome of simulating a policy on its MDP ([PPFM §5.3], Fig. 5).
 
     Attributes
     ----------
@@ -83,7 +83,7 @@ def wilson_interval(successes: int, runs: int, z: float = 4.0) -> tuple[float, f
 
 @dataclass
 class Policy:
-    """A finite-memory policy maximizing the probability of an LTL formula on a grid MDP (seed §5.2).
+    """A finite-memory policy maximizing the probability of an LTL formula on a grid MDP ([PPFM §5.2]).
 
     Attributes
     ----------
@@ -92,7 +92,7 @@ class Policy:
     formula
         The formula (Spot syntax).
     probability
-        Value at the initial cell (midpoint of the sound bounds), contract §6.
+        Value at the initial cell (midpoint of the sound bounds), [spec §6].
     epsilon
         Guaranteed bound on ``|exact - reported|`` for every value.
     memory_initial
@@ -131,12 +131,12 @@ class Policy:
         return np.asarray(self.memory_next)[self.memory_initial, self.mdp.label_index]
 
     def values_grid(self) -> np.ndarray:
-        """Return (nx, ny) float: the value of each cell as a start (contract §6 ``values[i][j]``)."""
+        """Return (nx, ny) float: the value of each cell as a start ([spec §6] ``values[i][j]``)."""
         s = np.arange(self.mdp.num_states)
         return np.asarray(self.values)[self.cell_memory(), s].reshape(self.mdp.shape)
 
     def actions_grid(self) -> list[list[str | None]]:
-        """Return ``policy[i][j]`` of contract §7: action names, None where value 0 or the label decides."""
+        """Return ``policy[i][j]`` of [spec §7]: action names, None where value 0 or the label decides."""
         s = np.arange(self.mdp.num_states)
         m = self.cell_memory()
         a = np.asarray(self.actions)[m, s]
@@ -149,7 +149,7 @@ class Policy:
 
     def simulate(self, runs: int = 1000, seed: int = 0, max_steps: int | None = None,
                  keep: int = 3, z: float = 4.0) -> SimulationResult:
-        """Simulate ``runs`` runs from q0, all stepping together, deterministic by ``seed`` (seed §5.3).
+        """Simulate ``runs`` runs from q0, all stepping together, deterministic by ``seed`` ([PPFM §5.3]).
 
         A run ends satisfied on reaching a ``success`` pair, violated on a ``failure`` pair; after
         ``max_steps`` steps (default ``100 (nx + ny) + 10000``) it is undecided and counted as not satisfied;
@@ -235,13 +235,13 @@ class Policy:
                                 seed=seed, max_steps=int(max_steps))
 
     def plot(self, ax=None, **kwargs):
-        """Draw the policy (seed Fig. 4): see :func:`ltlplan.viz.mdp.plot_policy`."""
+        """Draw the policy ([PPFM Fig. 4]): see :func:`ltlplan.viz.mdp.plot_policy`."""
         from ltlplan.viz.mdp import plot_policy
 
         return plot_policy(self, ax=ax, **kwargs)
 
     def to_json_dict(self) -> dict:
-        """Return the ``mdp --json`` document of contract §7 (grid arrays indexed ``[i][j]``)."""
+        """Return the ``mdp --json`` document of [spec §7] (grid arrays indexed ``[i][j]``)."""
         values = self.values_grid()
         return {
             "formula": self.formula,
@@ -258,15 +258,15 @@ class Policy:
 
     def _finite_memory_dict(self) -> dict:
         # The whole controller (memory layers and the automaton as memory update) of docs/ltl_mdp.md §3.
-        from ltlplan.product_mdp import finite_memory_document
+        from ltlplan.mdp.product import finite_memory_document
 
         return finite_memory_document(self)
 
 
 def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str = "vi") -> Policy:
-    """Return a policy maximizing the probability that the run from q0 satisfies ``formula`` (seed §5.2).
+    """Return a policy maximizing the probability that the run from q0 satisfies ``formula`` ([PPFM §5.2]).
 
-    Reach-avoid formulas ``phi1 U phi2`` and ``F phi2`` (propositional ``phi1``, ``phi2``; the seed's
+    Reach-avoid formulas ``phi1 U phi2`` and ``F phi2`` (propositional ``phi1``, ``phi2``; the report's
     ``!obstacle U goal1``) are solved here as ``Pmax[!avoid U target]`` with target = cells where ``phi2``
     holds and avoid = cells where neither holds, with a memoryless policy (one memory state). Every other
     formula goes to :func:`_synthesize_general` (product with a deterministic parity automaton).
@@ -274,13 +274,13 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
     Parameters
     ----------
     mdp
-        The grid MDP (seed §5.1).
+        The grid MDP ([PPFM §5.1]).
     formula
         LTL in Spot's syntax over the map's propositions.
     epsilon
-        Absolute error bound asked for on every value (contract §6).
+        Absolute error bound asked for on every value ([spec §6]).
     method
-        ``"vi"`` (sound policy iteration with certified bounds) or ``"lp"`` (the seed's eq. 1 with HiGHS).
+        ``"vi"`` (sound policy iteration with certified bounds) or ``"lp"`` (the report's eq. 1 with HiGHS).
 
     Returns
     -------
@@ -294,7 +294,7 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
     Examples
     --------
     >>> import numpy as np
-    >>> from ltlplan.mdp import grid_mdp_from_labels
+    >>> from ltlplan.mdp.grid import grid_mdp_from_labels
     >>> free, goal = frozenset({"free"}), frozenset({"goal1"})
     >>> mdp = grid_mdp_from_labels(np.array([[0], [0], [1]]), [free, goal], (0, 0),
     ...                            p_intended=0.9, p_side=0.0)
@@ -302,8 +302,8 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
     >>> round(policy.probability, 9), policy.actions_grid()
     (1.0, [['right'], ['right'], [None]])
     """
-    from ltlplan.automaton import evaluate, parse_formula, reach_avoid_parts
-    from ltlplan.solvers import max_reachability
+    from ltlplan.automata import evaluate, parse_formula, reach_avoid_parts
+    from ltlplan.mdp.reachability import max_reachability
 
     canonical = parse_formula(formula, mdp.propositions)
     parts = reach_avoid_parts(canonical)
@@ -328,7 +328,7 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
 
 
 def _synthesize_general(mdp: GridMDP, formula: str, *, epsilon: float, method: str) -> Policy:
-    """The single dispatch point for full LTL: the product with a parity automaton (seed §5.2)."""
-    from ltlplan.product_mdp import synthesize_ltl
+    """The single dispatch point for full LTL: the product with a parity automaton ([PPFM §5.2])."""
+    from ltlplan.mdp.product import synthesize_ltl
 
     return synthesize_ltl(mdp, formula, epsilon=epsilon, method=method)

@@ -1,4 +1,4 @@
-"""Sound maximum-reachability solvers for MDPs given as CSR rows and row groups (seed §5.2; contract §6).
+"""Sound maximum-reachability solvers for MDPs given as CSR rows and row groups ([PPFM §5.2]; [spec §6]).
 
 An MDP here is plain data, so that the grid MDP and any product MDP built on top of it use the same code:
 
@@ -12,7 +12,7 @@ An MDP here is plain data, so that the grid MDP and any product MDP built on top
     counts as a target (``!avoid U target`` holds as soon as ``target`` does).
 
 :func:`max_reachability` computes ``Pmax[!avoid U target]`` for every state with an error bound that is
-*known*, not hoped (contract §6), and a policy attaining it: inside Q^yes one that reaches the target with
+*known*, not hoped ([spec §6]), and a policy attaining it: inside Q^yes one that reaches the target with
 probability 1, elsewhere one that is proper (it leaves the maybe-states almost surely).
 
 Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long form):
@@ -51,7 +51,7 @@ _IMPROVE_TOL = 1e-13   # policy iteration switches a choice only for a gain abov
 
 @dataclass
 class ReachabilityResult:
-    """Sound bounds on the maximum reachability probability and a policy attaining it (seed §5.2).
+    """Sound bounds on the maximum reachability probability and a policy attaining it ([PPFM §5.2]).
 
     Attributes
     ----------
@@ -369,7 +369,7 @@ def _prob1(st: _Structure, target: np.ndarray, avoid: np.ndarray, prob0: np.ndar
 
 def max_reach_prob0(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray,
                     avoid: np.ndarray | None = None) -> np.ndarray:
-    """Return Q^no: the states whose maximum probability of reaching ``target`` is 0 (seed §5.2).
+    """Return Q^no: the states whose maximum probability of reaching ``target`` is 0 ([PPFM §5.2]).
 
     Backward graph reachability from ``target`` over all choices, never through ``avoid`` states.
 
@@ -393,7 +393,7 @@ def max_reach_prob0(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray,
 
 def max_reach_prob1(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray,
                     avoid: np.ndarray | None = None) -> np.ndarray:
-    """Return Q^yes: the states from which some policy reaches ``target`` with probability 1 (seed §5.2).
+    """Return Q^yes: the states from which some policy reaches ``target`` with probability 1 ([PPFM §5.2]).
 
     The standard Prob1E nested fixpoint ``νX. μY. target ∪ {s : ∃a. post(s, a) ⊆ X ∧ post(s, a) ∩ Y ≠ ∅}``;
     each inner least fixpoint is one breadth-first search over the choices that stay in X, and choices are
@@ -453,7 +453,7 @@ def _sub_mdp(st: _Structure, maybe: np.ndarray, yes: np.ndarray) -> _Sub:
 
 @dataclass(frozen=True, eq=False)
 class EndComponents:
-    """Maximal end components of an MDP (or of a sub-MDP), seed §5.2.
+    """Maximal end components of an MDP (or of a sub-MDP), [PPFM §5.2].
 
     Attributes
     ----------
@@ -485,7 +485,7 @@ def maximal_end_components(
     choices: np.ndarray | None = None,
     required: np.ndarray | None = None,
 ) -> EndComponents:
-    """Return the maximal end components of the sub-MDP on ``states`` using ``choices`` (seed §5.2).
+    """Return the maximal end components of the sub-MDP on ``states`` using ``choices`` ([PPFM §5.2]).
 
     The classical fixpoint (Baier & Katoen, ch. 10), vectorized per round: take the strongly connected
     components of the graph of the remaining choices
@@ -499,7 +499,7 @@ def maximal_end_components(
     Parameters
     ----------
     P, row_start
-        The MDP in the layout of :mod:`ltlplan.solvers` (any number of rows per state).
+        The MDP in the layout of :mod:`ltlplan.mdp.reachability` (any number of rows per state).
     states
         (N,) bool: the sub-MDP's states (default: all). A choice with a successor outside is never used.
     choices
@@ -838,7 +838,7 @@ def _certify(st: _Structure, sub: _Sub, q: _Quotient, x_c: np.ndarray, sigma: np
 def _progressive_greedy(q: _Quotient, lo_c: np.ndarray, epsilon: float) -> np.ndarray:
     """Per class, a row that is greedy for ``lo_c`` (within ``epsilon / 8``) AND makes progress to the target.
 
-    Plain argmax is not enough near a fixpoint (contract §6): a row that stays put with probability
+    Plain argmax is not enough near a fixpoint ([spec §6]): a row that stays put with probability
     1 − 1e-30 ties in floating point with one that moves on. Among the near-greedy rows, classes are ranked by
     attractor layers toward the target (layer 0: a row reaching the target directly) and each picks a row
     with positive probability into a lower layer; classes the layers never reach keep the plain argmax.
@@ -906,7 +906,7 @@ def _refine(q: _Quotient, lower: np.ndarray, upper: np.ndarray, epsilon: float, 
 
 
 def _lp_values(sub: _Sub) -> np.ndarray:
-    """Seed eq. (1) on the maybe-states with HiGHS: minimize sum y subject to y_s >= P_a y + b_a."""
+    """[PPFM eq. (1)] on the maybe-states with HiGHS: minimize sum y subject to y_s >= P_a y + b_a."""
     from scipy.optimize import linprog
 
     n = sub.states.size
@@ -923,7 +923,7 @@ def max_reachability(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray
                      avoid: np.ndarray | None = None, max_sweeps: int = 100_000) -> ReachabilityResult:
     """Return sound bounds on ``Pmax[!avoid U target]`` at every state and a policy attaining it.
 
-    Seed §5.2 (eq. 1), contract §6. States are split into Q^yes (:func:`max_reach_prob1`), Q^no
+    [PPFM §5.2] (eq. 1), [spec §6]. States are split into Q^yes (:func:`max_reach_prob1`), Q^no
     (:func:`max_reach_prob0`) and the maybe-states Q^?, on which the values are computed numerically:
 
     ``method="vi"``
@@ -933,7 +933,7 @@ def max_reachability(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray
         checked to be a Bellman super-solution of the original MDP (so it is at least the least fixpoint,
         Pmax). The module docstring gives the argument.
     ``method="lp"``
-        The seed's linear program (eq. 1) with HiGHS on Q^?, as a cross-check for small models; its
+        The report's linear program (eq. 1) with HiGHS on Q^?, as a cross-check for small models; its
         solution seeds the same policy iteration and certification.
     ``method="interval"``
         Interval iteration (Jacobi sweeps from 0 and from 1 on the quotient); slow, for cross-checks.

@@ -1,11 +1,11 @@
-"""Labelled regions of the configuration space and the simple-edge rule (seed §3, §4.1.3; contract §1–§2).
+"""Labelled regions of the configuration space and the simple-edge rule ([PPFM §3, §4.1.3]; [spec §1–§2]).
 
-A :class:`RegionMap` is the environment E = (D, x0, R, AP, L) of seed §3: a box D, the initial
+A :class:`RegionMap` is the environment E = (D, x0, R, AP, L) of [PPFM §3]: a box D, the initial
 configuration x0, and closed regions with pairwise disjoint interiors, each carrying a set of atomic
 propositions. The part of D covered by no region is the *free region*; it is labelled ``free_label`` and
 counts as a region of its own for the simple-edge rule.
 
-Two implementations of the simple-edge test (seed §4.1.3, contract §2) live here:
+Two implementations of the simple-edge test ([PPFM §4.1.3], [spec §2]) live here:
 
 * :meth:`RegionMap.is_simple_edge` is the scalar reference. It reads the float inputs as exact rationals
   (:class:`fractions.Fraction`) and decides the rule exactly, with no tolerance at all.
@@ -83,7 +83,7 @@ def _polygon_of(region: Region) -> shapely.Geometry:
 
 @dataclass(frozen=True, eq=False)
 class Region:
-    """One closed region R of the map with its labels L(R) (seed §3).
+    """One closed region R of the map with its labels L(R) ([PPFM §3]).
 
     Exactly one of ``polygon`` (2-D, shapely Polygon, holes allowed) or ``box`` ((n, 2) array of
     [low, high] per dimension) describes it. For a 2-D box, ``geometry`` is the equivalent shapely
@@ -101,7 +101,7 @@ class Region:
 
     @classmethod
     def from_box(cls, name: str, labels, box) -> Region:
-        """Return a box region; ``box`` holds one [low, high] row per dimension (seed §3).
+        """Return a box region; ``box`` holds one [low, high] row per dimension ([PPFM §3]).
 
         Examples
         --------
@@ -114,7 +114,7 @@ class Region:
 
     @classmethod
     def from_polygon(cls, name: str, labels, shell, holes=()) -> Region:
-        """Return a 2-D polygon region from its shell vertices and optional hole rings (seed §3)."""
+        """Return a 2-D polygon region from its shell vertices and optional hole rings ([PPFM §3])."""
         geom = shapely.Polygon(np.asarray(shell, dtype=float), [np.asarray(h, dtype=float) for h in holes])
         return cls(name=name, labels=frozenset(labels), geometry=geom)
 
@@ -129,7 +129,7 @@ class Region:
 
 @dataclass(frozen=True, eq=False)
 class RegionMap:
-    """The environment E = (D, x0, R, AP, L) of seed §3, with the free region implicit (contract §1).
+    """The environment E = (D, x0, R, AP, L) of [PPFM §3], with the free region implicit ([spec §1]).
 
     Attributes
     ----------
@@ -218,7 +218,7 @@ class RegionMap:
 
     def region_index(self, points: np.ndarray) -> np.ndarray:
         """Return, for an (N, n) array, the index of each point's region (first in file order on shared
-        boundaries), ``len(regions)`` for the free region. Vectorized (seed §4.2's J; contract §1).
+        boundaries), ``len(regions)`` for the free region. Vectorized ([PPFM §4.2]'s J; [spec §1]).
 
         Examples
         --------
@@ -250,7 +250,7 @@ class RegionMap:
         return out
 
     def label(self, points: np.ndarray) -> list[frozenset[str]]:
-        """Return label(x) for each row of an (N, n) array (contract §1)."""
+        """Return label(x) for each row of an (N, n) array ([spec §1])."""
         labels = self.region_labels
         return [labels[k] for k in self.region_index(np.atleast_2d(points))]
 
@@ -262,9 +262,9 @@ class RegionMap:
     # ------------------------------------------------------------------ simple edges: scalar reference
 
     def is_simple_edge(self, p: np.ndarray, q: np.ndarray) -> bool:
-        """Return whether the segment [p, q] is simple (contract §2). Scalar reference form.
+        """Return whether the segment [p, q] is simple ([spec §2]). Scalar reference form.
 
-        Implements isSimpleEdge of seed §4.1.3 exactly: the float coordinates are read as exact
+        Implements isSimpleEdge of [PPFM §4.1.3] exactly: the float coordinates are read as exact
         rationals, the segment is cut at every point where it meets a region boundary, and each piece is
         classified at its midpoint. The segment is simple when it lies in D and some split point c has
         [p, c] in the region of p and [c, q] in the region of q (the closure, for the free region).
@@ -471,7 +471,7 @@ class RegionMap:
     def simple_edges(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Batch form: (E, n) start and end arrays → (E,) bool, equal to ``is_simple_edge`` row by row.
 
-        Vectorized isSimpleEdge (seed §4.1.3, contract §2). Segments that meet no region boundary are
+        Vectorized isSimpleEdge ([PPFM §4.1.3], [spec §2]). Segments that meet no region boundary are
         decided at once; the others are cut where they meet boundaries (GEOS intersections for 2-D
         polygons, slab clipping for boxes) and their pieces are classified by midpoint with exact point
         predicates. A segment that comes within rounding distance (1e-9 of D's size) of a degenerate

@@ -1,4 +1,4 @@
-"""The ``ltlplan`` command line: a thin layer over the Python API (contract §7).
+"""The ``ltlplan`` command line: a thin layer over the Python API ([spec §7]).
 
 Exit status: 0 success (``plan``: a plan was found; ``mdp``: the problem was solved), 1 ``plan`` found no
 plan, 2 bad input (one message on stderr, no traceback, no output file written).
@@ -130,8 +130,8 @@ def _cell_size(values: list[float] | None) -> float | tuple[float, float] | None
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from ltlplan.planner import plan
-    from ltlplan.scenario import load_scenario
+    from ltlplan.planning.planner import plan
+    from ltlplan.world.scenario import load_scenario
 
     json_out = _output_path("--json", args.json)
     plot_out = _output_path("--plot", args.plot, (".png", ".pdf", ".svg"))
@@ -173,9 +173,9 @@ def _print_plan(result) -> None:
 
 
 def _cmd_mdp(args: argparse.Namespace) -> int:
-    from ltlplan.mdp import grid_mdp
-    from ltlplan.policy import synthesize
-    from ltlplan.scenario import load_scenario
+    from ltlplan.mdp.grid import grid_mdp
+    from ltlplan.mdp.policy import synthesize
+    from ltlplan.world.scenario import load_scenario
 
     json_out = _output_path("--json", args.json)
     plot_out = _output_path("--plot", args.plot, (".png", ".pdf", ".svg"))
@@ -205,15 +205,15 @@ def _cmd_mdp(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from ltlplan.mdp import grid_mdp
-    from ltlplan.planner import plan
-    from ltlplan.policy import synthesize
-    from ltlplan.scenarios import load
+    from ltlplan.mdp.grid import grid_mdp
+    from ltlplan.mdp.policy import synthesize
+    from ltlplan.planning.planner import plan
+    from ltlplan.world.builtins import load
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     formula = "G(!obstacle & F goal1 & F goal2 & F goal3)"
-    print(f"== seed §4.4: fig1, {formula}, 100 samples, r = 0.2, seed {args.seed}")
+    print(f"== [PPFM §4.4]: fig1, {formula}, 100 samples, r = 0.2, seed {args.seed}")
     result = plan(load("fig1"), formula, samples=100, radius=0.2, seed=args.seed)
     _print_plan(result)
     if result.found:
@@ -223,12 +223,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     print(f"wrote {out / 'fig1_plan.png'} and {out / 'fig1_plan.json'}")
 
     formula = "!obstacle U goal1"
-    print(f"\n== seed §5.3: fig3, {formula}, cells 0.1, p_intended 0.8, p_side 0.1")
+    print(f"\n== [PPFM §5.3]: fig3, {formula}, cells 0.1, p_intended 0.8, p_side 0.1")
     mdp = grid_mdp(load("fig3"), cell=0.1)
     policy = synthesize(mdp, formula)
     simulation = policy.simulate(1000, seed=args.seed)
     print(f"max probability from the start cell: {policy.probability:.4f} (within {policy.epsilon:.0e}); "
-          f"the seed reports 0.79 on its own, unpublished map")
+          f"the report reports 0.79 on its own, unpublished map")
     print(f"simulated 1000 runs: success rate {simulation.success_rate:.3f}")
     _write_figure(out / "fig3_policy.png", lambda ax: policy.plot(ax=ax, simulation=simulation))
     _write_json(out / "fig3_policy.json", policy.to_json_dict())
@@ -237,7 +237,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from ltlplan.scenarios import available, load
+    from ltlplan.world.builtins import available, load
 
     for name in available():
         region_map = load(name)
@@ -247,11 +247,11 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser of ``ltlplan`` (contract §7)."""
+    """Return the argument parser of ``ltlplan`` ([spec §7])."""
     parser = _Parser(prog="ltlplan", description="Robot motion planning from LTL specifications.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("plan", help="plan a trajectory on a PRM roadmap (seed §4)")
+    p = sub.add_parser("plan", help="plan a trajectory on a PRM roadmap ([PPFM §4])")
     p.add_argument("scenario", help="scenario file (YAML or JSON) or a built-in name (fig1, fig3)")
     p.add_argument("--formula", required=True, help="LTL formula in Spot syntax")
     p.add_argument("--samples", type=_nonnegative_int, default=100, help="number of samples m (default 100)")
@@ -268,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--smv", metavar="OUT.smv", help="the roadmap as a NuSMV model with LTLSPEC !(formula)")
     p.set_defaults(run=_cmd_plan)
 
-    m = sub.add_parser("mdp", help="maximize the probability of a formula on a grid MDP (seed §5)")
+    m = sub.add_parser("mdp", help="maximize the probability of a formula on a grid MDP ([PPFM §5])")
     m.add_argument("scenario", help="2-D scenario file (YAML or JSON) or a built-in name")
     m.add_argument("--formula", required=True, help="LTL formula in Spot syntax")
     m.add_argument("--cell", type=_float, nargs="+", default=[0.1], metavar="H",
@@ -285,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--prism", metavar="PREFIX", help="write PREFIX.tra, PREFIX.lab, PREFIX.sta")
     m.set_defaults(run=_cmd_mdp)
 
-    d = sub.add_parser("demo", help="the seed's two examples on the built-in scenarios, figures to disk")
+    d = sub.add_parser("demo", help="the report's two examples on the built-in scenarios, figures to disk")
     d.add_argument("--out", default="ltlplan-demo", help="output directory (default ./ltlplan-demo)")
     d.add_argument("--seed", type=_nonnegative_int, default=0)
     d.set_defaults(run=_cmd_demo)

@@ -1,10 +1,10 @@
-"""Planning end to end: scenario → roadmap T → Büchi automaton B → T × B → cheapest lasso → Plan (seed §4).
+"""Planning end to end: scenario → roadmap T → Büchi automaton B → T × B → cheapest lasso → Plan ([PPFM §4]).
 
 The stages are separate functions so that other planners (a guided sampler, an anytime loop that grows
 the roadmap) can reuse them:
 
-* :func:`plan` — the verb: a scenario and a formula in, a :class:`~ltlplan.results.Plan` out;
-* :func:`plan_on_transition_system` — the synthesis of seed §4.3 on a given roadmap T;
+* :func:`plan` — the verb: a scenario and a formula in, a :class:`~ltlplan.planning.plan.Plan` out;
+* :func:`plan_on_transition_system` — the synthesis of [PPFM §4.3] on a given roadmap T;
 * :func:`plan_from_lasso` — turn a product lasso into a Plan in T's vertices.
 """
 
@@ -16,14 +16,14 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ltlplan.automaton import BuchiAutomaton, buchi_automaton, parse_formula
+from ltlplan.automata import BuchiAutomaton, buchi_automaton, parse_formula
 from ltlplan.errors import InputError
-from ltlplan.product import Lasso, ProductGraph, build_product, cheapest_lasso
-from ltlplan.regions import RegionMap
-from ltlplan.results import Plan
-from ltlplan.roadmap import Sampler, build_roadmap
-from ltlplan.scenario import load_scenario
-from ltlplan.transys import TransitionSystem
+from ltlplan.planning.plan import Plan
+from ltlplan.planning.product import Lasso, ProductGraph, build_product, cheapest_lasso
+from ltlplan.roadmap.prm import Sampler, build_roadmap
+from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.world.regions import RegionMap
+from ltlplan.world.scenario import load_scenario
 
 
 def check_search_budget(search_budget: float | None) -> float | None:
@@ -48,21 +48,21 @@ def plan(
     until_found: bool = False,
     max_samples: int = 10_000,
 ) -> Plan:
-    """Plan a trajectory that satisfies an LTL formula on a scenario (seed §4, Problem 3.1).
+    """Plan a trajectory that satisfies an LTL formula on a scenario ([PPFM §4], Problem 3.1).
 
-    Builds the roadmap of seed §4.1–4.2 (Algorithm 1), translates the formula to a state-based Büchi
-    automaton, and returns the cheapest accepting lasso of their product (seed §4.3; contract §4).
+    Builds the roadmap of [PPFM §4.1–4.2] (Algorithm 1), translates the formula to a state-based Büchi
+    automaton, and returns the cheapest accepting lasso of their product ([PPFM §4.3]; [spec §4]).
     ``sampler="guided"`` biases the samples towards what the automaton needs
-    (:func:`ltlplan.sampling.guided_roadmap`); ``until_found=True`` grows the roadmap in batches until a
-    lasso exists or ``max_samples`` are spent (:func:`ltlplan.sampling.plan_until_found`; ``samples`` is
+    (:func:`ltlplan.roadmap.guided.guided_roadmap`); ``until_found=True`` grows the roadmap in batches until a
+    lasso exists or ``max_samples`` are spent (:func:`ltlplan.roadmap.guided.plan_until_found`; ``samples`` is
     then unused).
 
     Parameters
     ----------
     scenario
-        A RegionMap, a scenario file (YAML or JSON, contract §1), a mapping, or a built-in name (``"fig1"``).
+        A RegionMap, a scenario file (YAML or JSON, [spec §1]), a mapping, or a built-in name (``"fig1"``).
     formula
-        LTL over the scenario's propositions, in Spot's syntax (contract §1, §4).
+        LTL over the scenario's propositions, in Spot's syntax ([spec §1, §4]).
     samples
         m, the number of PRM samples besides x0.
     radius
@@ -70,9 +70,9 @@ def plan(
     seed
         Seed of the sampler; the same seed gives the same plan.
     sampler
-        ``"uniform"``, ``"guided"``, or a batch sampler callable (:mod:`ltlplan.roadmap`).
+        ``"uniform"``, ``"guided"``, or a batch sampler callable (:mod:`ltlplan.roadmap.prm`).
     search_budget
-        Seconds for the lasso search, None for no limit; see :func:`ltlplan.product.cheapest_lasso`.
+        Seconds for the lasso search, None for no limit; see :func:`ltlplan.planning.product.cheapest_lasso`.
     until_found, max_samples
         The anytime mode and its sample budget.
 
@@ -95,14 +95,14 @@ def plan(
     text = parse_formula(formula, region_map.propositions)
     search_budget = check_search_budget(search_budget)
     if until_found:
-        from ltlplan.sampling import plan_until_found  # the anytime planner calls back into this module
+        from ltlplan.roadmap.guided import plan_until_found  # the anytime planner calls back into this module
 
         return plan_until_found(region_map, text, radius=radius, seed=seed, sampler=sampler,
                                 max_samples=max_samples, search_budget=search_budget)
     automaton = None
     start = time.perf_counter()
     if isinstance(sampler, str) and sampler == "guided":
-        from ltlplan.sampling import guided_roadmap
+        from ltlplan.roadmap.guided import guided_roadmap
 
         automaton = buchi_automaton(text, region_map.propositions)
         ts = guided_roadmap(region_map, automaton, samples, radius, seed=seed)
@@ -121,12 +121,12 @@ def plan_on_transition_system(
     automaton: BuchiAutomaton | None = None,
     roadmap_seconds: float | None = None,
 ) -> Plan:
-    """Synthesize the cheapest satisfying lasso of a given transition system (seed §4.3; contract §4).
+    """Synthesize the cheapest satisfying lasso of a given transition system ([PPFM §4.3]; [spec §4]).
 
     Parameters
     ----------
     ts
-        The roadmap T (from :func:`ltlplan.roadmap.build_roadmap`, or hand-made).
+        The roadmap T (from :func:`ltlplan.roadmap.prm.build_roadmap`, or hand-made).
     formula
         LTL over ``ts.propositions``.
     search_budget
@@ -176,11 +176,11 @@ def _shortest_period(cycle: np.ndarray) -> int:
 
 def plan_from_lasso(ts: TransitionSystem, automaton: BuchiAutomaton, product: ProductGraph, lasso: Lasso,
                     seconds: dict[str, float]) -> Plan:
-    """Return the Plan of a product lasso, in T's vertices (contract §4).
+    """Return the Plan of a product lasso, in T's vertices ([spec §4]).
 
     The prefix and cycle are the T components of the product states. When the product cycle walks one
     cycle of T several times (the automaton needing more than one round), the T cycle is reported once:
-    the word is the same, and the cost reported is that of what is reported (contract §4).
+    the word is the same, and the cost reported is that of what is reported ([spec §4]).
     """
     stats = ts.stats
     common = dict(

@@ -1,22 +1,23 @@
 """Full LTL on the grid MDP: product with a deterministic parity automaton, end components, policies.
 
-Seed §5.2 solves ``Pmax[phi]`` for reach-avoid formulas by plain reachability. For any LTL formula the
+[PPFM §5.2] solves ``Pmax[phi]`` for reach-avoid formulas by plain reachability. For any LTL formula the
 standard route (Baier & Katoen, *Principles of Model Checking*, ch. 10: ω-regular properties of MDPs
 via deterministic automata and accepting end components) is:
 
 1. translate ``phi`` to a complete deterministic parity automaton A (``automaton.parity_automaton``,
    "parity min even": a run is accepting iff the least priority seen infinitely often is even);
 2. build the product MDP M × A, whose state ``(s, q)`` is a cell and the automaton state after reading
-   that cell's label (contract §4: the automaton reads every visited cell, the start cell included);
+   that cell's label ([spec §4]: the automaton reads every visited cell, the start cell included);
 3. find the *accepting end components*: for each even priority ``k`` the maximal end components of the
    sub-MDP on the states of priority ``>= k`` that contain a state of priority ``k``;
 4. ``Pmax[phi]`` from ``(s, q)`` is the maximal probability of reaching their union, computed with the
-   sound reachability solver of :mod:`ltlplan.solvers` (same error guarantee, contract §6);
+   sound reachability solver of :mod:`ltlplan.mdp.reachability` (same error guarantee, [spec §6]);
 5. the policy is finite-memory with the automaton as memory: the reachability choice outside the
    accepting end components, and inside one an action that stays in it and walks down the attractor layers
    towards its priority-``k`` states, so that they are seen infinitely often and nothing below ``k`` ever is.
 
-Everything here is array code on scipy CSR matrices in the row-group layout of :mod:`ltlplan.solvers`:
+Everything here is array code on scipy CSR matrices in the row-group layout of
+:mod:`ltlplan.mdp.reachability`:
 ``A`` consecutive rows per state, row ``p * A + a`` is action ``a`` of product state ``p``.
 """
 
@@ -31,13 +32,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ltlplan import solvers
-from ltlplan.automaton import ParityAutomaton, parity_automaton
-from ltlplan.solvers import EndComponents, _row_states, maximal_end_components  # noqa: F401 (re-exported)
+from ltlplan.automata import ParityAutomaton, parity_automaton
+from ltlplan.mdp import reachability as solvers
+from ltlplan.mdp.reachability import EndComponents, _row_states, maximal_end_components  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # pragma: no cover - typing only; policy imports this module lazily
-    from ltlplan.mdp import GridMDP
-    from ltlplan.policy import Policy
+    from ltlplan.mdp.grid import GridMDP
+    from ltlplan.mdp.policy import Policy
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -47,7 +48,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only; policy imports this module 
 
 @dataclass(frozen=True, eq=False)
 class ProductMDP:
-    """The reachable part of the product M × A of an MDP and a deterministic automaton (seed §5.2).
+    """The reachable part of the product M × A of an MDP and a deterministic automaton ([PPFM §5.2]).
 
     Product states are numbered in increasing order of ``cell * num_memory + memory``.
 
@@ -56,7 +57,8 @@ class ProductMDP:
     transitions
         CSR (N * A, N): row ``p * A + a`` is the distribution of action ``a`` in product state ``p``.
     row_start
-        (N + 1,) int: ``arange(N + 1) * A``, the row groups for :func:`ltlplan.solvers.max_reachability`.
+        (N + 1,) int: ``arange(N + 1) * A``, the row groups for
+        :func:`~ltlplan.mdp.reachability.max_reachability`.
     cell, memory
         (N,) int: the MDP state ``s`` and automaton state ``q`` of each product state.
     priority
@@ -123,11 +125,11 @@ def build_product(
     priority: np.ndarray | None = None,
     num_actions: int = 4,
 ) -> ProductMDP:
-    """Return the part of M × A reachable from every cell's start pair (seed §5.2; contract §4, §6).
+    """Return the part of M × A reachable from every cell's start pair ([PPFM §5.2]; [spec §4, §6]).
 
     The automaton reads the label of every visited cell, the start cell included: a run starting in
     cell ``s`` begins in ``(s, δ(q_init, K(s)))``, and from ``(s, q)`` action ``a`` moves to ``s2`` with
-    ``P(s, a, s2)`` and the automaton to ``δ(q, K(s2))``. Every cell's start pair is a root (contract §6
+    ``P(s, a, s2)`` and the automaton to ``δ(q, K(s2))``. Every cell's start pair is a root ([spec §6]
     reports a value for every cell as start), so ``Policy.values_grid`` is defined everywhere.
 
     Parameters
@@ -208,7 +210,7 @@ def build_product(
 
 
 def product_mdp(mdp: GridMDP, automaton: ParityAutomaton) -> ProductMDP:
-    """Return the reachable product of a grid MDP and a deterministic parity automaton (seed §5.2).
+    """Return the reachable product of a grid MDP and a deterministic parity automaton ([PPFM §5.2]).
 
     See :func:`build_product`; the automaton reads ``mdp.label_sets``.
     """
@@ -229,7 +231,7 @@ def product_mdp(mdp: GridMDP, automaton: ParityAutomaton) -> ProductMDP:
 
 @dataclass(frozen=True, eq=False)
 class AcceptingEndComponents:
-    """The accepting end components of a parity product and a strategy winning inside them (seed §5.2).
+    """The accepting end components of a parity product and a strategy winning inside them ([PPFM §5.2]).
 
     Attributes
     ----------
@@ -256,7 +258,7 @@ class AcceptingEndComponents:
 def accepting_end_components(
     P: sp.csr_matrix, row_start: np.ndarray, priority: np.ndarray
 ) -> AcceptingEndComponents:
-    """Return the accepting end components for parity min even and their winning strategy (seed §5.2).
+    """Return the accepting end components for parity min even and their winning strategy ([PPFM §5.2]).
 
     For each even ``k`` the MECs of the sub-MDP restricted to states of priority ``>= k`` (and to the
     choices staying there) that contain a state of priority ``k``. Inside such a MEC the strategy uses only
@@ -267,7 +269,7 @@ def accepting_end_components(
     Parameters
     ----------
     P, row_start
-        The product MDP (layout of :mod:`ltlplan.solvers`).
+        The product MDP (layout of :mod:`ltlplan.mdp.reachability`).
     priority
         (N,) int: the priority of each product state.
 
@@ -341,7 +343,7 @@ def universal_memory(successors: np.ndarray, priority: np.ndarray) -> np.ndarray
 
     A run from ``q`` can be rejected iff ``q`` reaches a cycle whose least priority is odd, i.e. a cyclic
     SCC of the states of priority ``>= k`` that holds a state of odd priority ``k``. From the other states
-    the formula is already decided (contract §7: the policy says ``null`` there).
+    the formula is already decided ([spec §7]: the policy says ``null`` there).
 
     Parameters
     ----------
@@ -378,7 +380,7 @@ def universal_memory(successors: np.ndarray, priority: np.ndarray) -> np.ndarray
 
 @dataclass
 class LTLSolution:
-    """Everything :func:`solve_product` computes on a product MDP, in product-state arrays (seed §5.2).
+    """Everything :func:`solve_product` computes on a product MDP, in product-state arrays ([PPFM §5.2]).
 
     Attributes
     ----------
@@ -422,7 +424,7 @@ def solve_product(
     method: str = "vi",
     seconds: dict | None = None,
 ) -> LTLSolution:
-    """Return ``Pmax[parity]`` at every product state and a memoryless product policy (seed §5.2).
+    """Return ``Pmax[parity]`` at every product state and a memoryless product policy ([PPFM §5.2]).
 
     Parameters
     ----------
@@ -431,7 +433,7 @@ def solve_product(
     universal
         (Q,) bool: automaton states that accept every run (their states need no action), or None.
     epsilon, method
-        Passed to :func:`ltlplan.solvers.max_reachability`.
+        Passed to :func:`ltlplan.mdp.reachability.max_reachability`.
     seconds
         Timings already measured (``"product"``), extended here.
 
@@ -466,23 +468,23 @@ def solve_product(
 
 
 def synthesize_ltl(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str = "vi") -> Policy:
-    """Return a finite-memory policy maximizing the probability of an LTL ``formula`` (seed §5.2).
+    """Return a finite-memory policy maximizing the probability of an LTL ``formula`` ([PPFM §5.2]).
 
     The memory is the state of the complete deterministic parity automaton of ``formula``; it is updated on
-    the label of every visited cell, the start cell included (contract §4), exactly as
-    :meth:`ltlplan.policy.Policy.simulate` carries it. Values are computed for every cell as start
-    (contract §6), each within the reported ``epsilon``.
+    the label of every visited cell, the start cell included ([spec §4]), exactly as
+    :meth:`ltlplan.mdp.policy.Policy.simulate` carries it. Values are computed for every cell as start
+    ([spec §6]), each within the reported ``epsilon``.
 
     Parameters
     ----------
     mdp
-        The grid MDP (seed §5.1).
+        The grid MDP ([PPFM §5.1]).
     formula
         LTL in Spot's syntax over the map's propositions.
     epsilon
-        Absolute error bound asked for on every value (contract §6).
+        Absolute error bound asked for on every value ([spec §6]).
     method
-        ``"vi"`` (sound iteration) or ``"lp"`` (the seed's linear program, eq. 1).
+        ``"vi"`` (sound iteration) or ``"lp"`` (the report's linear program, eq. 1).
 
     Returns
     -------
@@ -501,14 +503,14 @@ def synthesize_ltl(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method:
     probability 0.8 / 0.9 (a slip up hits an obstacle, a slip down bounces back), then "down" stays put.
 
     >>> import numpy as np
-    >>> from ltlplan.mdp import grid_mdp_from_labels
+    >>> from ltlplan.mdp.grid import grid_mdp_from_labels
     >>> sets = [frozenset({"free"}), frozenset({"obstacle"}), frozenset({"goal1"})]
     >>> mdp = grid_mdp_from_labels(np.array([[2, 1], [0, 1], [0, 1]]), sets, (1, 0))
     >>> policy = synthesize_ltl(mdp, "G !obstacle & F G goal1")
     >>> round(policy.probability, 6), policy.actions_grid()[1][0]
     (0.888889, 'left')
     """
-    from ltlplan.policy import Policy
+    from ltlplan.mdp.policy import Policy
 
     t0 = time.perf_counter()
     automaton = parity_automaton(formula, mdp.propositions)
@@ -562,10 +564,10 @@ def synthesize_ltl(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method:
 
 
 def finite_memory_document(policy: Policy) -> dict:
-    """Return the finite-memory controller of ``policy`` as plain JSON data (seed §5.2; contract §4, §7).
+    """Return the finite-memory controller of ``policy`` as plain JSON data ([PPFM §5.2]; [spec §4, §7]).
 
     Everything a robot needs to execute the policy without ltlplan (``docs/ltl_mdp.md``): grid arrays are
-    indexed ``[m][i][j]`` like contract §7's ``[i][j]``, with one layer per memory state ``m``.
+    indexed ``[m][i][j]`` like [spec §7]'s ``[i][j]``, with one layer per memory state ``m``.
 
     - start in cell ``(i, j)``: ``m = next_memory[initial_memory][label_index[i][j]]``;
     - in cell ``(i, j)`` with memory ``m``: take ``actions[m][i][j]``; on entering cell ``(i2, j2)``,

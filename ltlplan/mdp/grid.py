@@ -1,11 +1,12 @@
-"""The grid MDP abstraction of a 2-D environment (seed §5.1, §5.3; contract §5).
+"""The grid MDP abstraction of a 2-D environment ([PPFM §5.1, §5.3]; [spec §5]).
 
 The box D is cut into ``nx × ny`` equal cells; each cell is one state of the MDP. States are numbered
 **``s = i * ny + j``** for cell ``(i, j)`` (``i`` along x, ``j`` along y), so a C-ordered ``(nx, ny)`` array
 and an ``(S,)`` state array are reshapes of each other. Every cell has the four actions of
 :attr:`GridMDP.actions` (``right``, ``up``, ``left``, ``down``), and all transitions are one CSR matrix of
 shape ``(4 S, S)`` whose row ``4 s + a`` is the distribution of action ``a`` at state ``s``; this is the
-"CSR rows + row groups" form the solvers of :mod:`ltlplan.solvers` take (``row_start = 4 * arange(S + 1)``).
+"CSR rows + row groups" form the solvers of :mod:`ltlplan.mdp.reachability` take
+(``row_start = 4 * arange(S + 1)``).
 """
 
 from __future__ import annotations
@@ -21,19 +22,19 @@ import scipy.sparse as sp
 import shapely
 
 from ltlplan.errors import InputError
-from ltlplan.regions import RegionMap
+from ltlplan.world.regions import RegionMap
 
 ACTIONS: tuple[str, ...] = ("right", "up", "left", "down")
 # (dx, dy) of each action, in the order of ACTIONS.
 ACTION_DIRECTIONS = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=np.int64)
 
-_REL_TOL = 1e-9        # contract §5: cell division and area tolerances, relative
-_PROB_TOL = 1e-12      # contract §5: p_intended + 2 p_side may exceed 1 by this much
+_REL_TOL = 1e-9        # [spec §5]: cell division and area tolerances, relative
+_PROB_TOL = 1e-12      # [spec §5]: p_intended + 2 p_side may exceed 1 by this much
 
 
 @dataclass(frozen=True, eq=False)
 class GridMDP:
-    """The MDP M = (Q, q0, A, P, AP, K) of seed Def. 2.2 on a grid of cells (seed §5.1; contract §5).
+    """The MDP M = (Q, q0, A, P, AP, K) of [PPFM Def. 2.2] on a grid of cells ([PPFM §5.1]; [spec §5]).
 
     Attributes
     ----------
@@ -51,11 +52,11 @@ class GridMDP:
     propositions
         AP, sorted (all propositions of the map, not only those that occur).
     initial
-        State index of q0 (contract §5 tie rules).
+        State index of q0 ([spec §5] tie rules).
     transitions
         CSR matrix (4 S, S): row ``4 s + a`` is the distribution of action ``a`` at state ``s``.
     p_intended, p_side
-        The noise model (contract §5).
+        The noise model ([spec §5]).
     over_approximated
         Labels given to a cell on any overlap (default ``("obstacle",)``).
     region_map
@@ -124,7 +125,7 @@ class GridMDP:
         return per_set[self.label_index]
 
     def labels_grid(self) -> list[list[list[str]]]:
-        """Return ``labels[i][j]``: the sorted labels of cell (i, j) (contract §7)."""
+        """Return ``labels[i][j]``: the sorted labels of cell (i, j) ([spec §7])."""
         names = [sorted(ls) for ls in self.label_sets]
         idx = self.label_index.reshape(self.shape)
         return [[names[k] for k in row] for row in idx.tolist()]
@@ -254,7 +255,7 @@ def _initial_index(x: float, lo: float, h: float, n: int) -> int:
 
 
 def grid_transitions(shape: tuple[int, int], p_intended: float = 0.8, p_side: float = 0.1) -> sp.csr_matrix:
-    """Return the (4 S, S) CSR transition matrix of the grid noise model (contract §5).
+    """Return the (4 S, S) CSR transition matrix of the grid noise model ([spec §5]).
 
     Row ``4 s + a``: the intended neighbour with ``p_intended``, each diagonal neighbour at ±45° with
     ``p_side``, the rest stays; an outcome outside the grid bounces back to the cell itself.
@@ -345,7 +346,7 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
 
 def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[float, float],
                 over_approximated: Sequence[str] = ("obstacle",)):
-    """Return ``(label_sets, label_index)`` of the cells by the labelling rule K of seed §5.1 / contract §5.
+    """Return ``(label_sets, label_index)`` of the cells by the labelling rule K of [PPFM §5.1] / [spec §5].
 
     A cell whose interior meets a region carrying an over-approximated label (overlap area more than 1e-9 of
     the cell's) gets the over-approximated labels of all regions it meets; otherwise a cell lying wholly in
@@ -394,7 +395,7 @@ def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[
 
 def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: float = 0.1,
              over_approximated: Sequence[str] = ("obstacle",)) -> GridMDP:
-    """Return the grid MDP abstraction of a 2-D environment (seed §5.1, §5.3; contract §5).
+    """Return the grid MDP abstraction of a 2-D environment ([PPFM §5.1, §5.3]; [spec §5]).
 
     Parameters
     ----------
@@ -420,7 +421,7 @@ def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: f
     Examples
     --------
     >>> import numpy as np
-    >>> from ltlplan.regions import RegionMap
+    >>> from ltlplan.world.regions import RegionMap
     >>> m = grid_mdp(RegionMap(bounds=np.array([[0., 1.], [0., 1.]]), initial=np.array([0.05, 0.05]),
     ...                        regions=()), cell=0.5)
     >>> m.shape, m.initial_cell, m.transitions.shape

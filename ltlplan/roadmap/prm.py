@@ -1,4 +1,4 @@
-"""The modified PRM of seed §4.1 (Algorithm 1) on OMPL, with an exact, vectorized edge pass (contract §3).
+"""The modified PRM of [PPFM §4.1] (Algorithm 1) on OMPL, with an exact, vectorized edge pass ([spec §3]).
 
 This is the only module that imports OMPL; OMPL objects never leave it.
 
@@ -6,10 +6,10 @@ Who does what
 -------------
 OMPL (``ompl.geometric.PRM`` over a ``RealVectorStateSpace(n)`` with the bounds of D) draws and keeps the
 vertices: its ``ValidStateSampler`` (ours, installed with ``SpaceInformation.setValidStateSamplerAllocator``)
-draws i.i.d. uniform samples with OMPL's own ``RNG`` (seed §4.1.1), or hands PRM points that a batch sampler
+draws i.i.d. uniform samples with OMPL's own ``RNG`` ([PPFM §4.1.1]), or hands PRM points that a batch sampler
 proposed; every vertex passes our ``StateValidityChecker`` (inside the closed box D); PRM adds each one as a
 milestone to its roadmap and nearest-neighbour structure. Our ``MotionValidator`` accepts exactly the simple
-edges (contract §2) of length at most r, so every motion OMPL checks gets the contract's answer.
+edges ([spec §2]) of length at most r, so every motion OMPL checks gets the specification's answer.
 
 OMPL's PRM connects a new milestone only to its k nearest neighbours (k = 10 by default), so it misses pairs
 within r (on fig1 with 5,000 samples and ~17 neighbours per vertex it finds 81 % of the edges), and each of
@@ -39,8 +39,8 @@ from ompl import util as ou
 from scipy.spatial import cKDTree
 
 from ltlplan.errors import InputError
-from ltlplan.regions import RegionMap
-from ltlplan.transys import TransitionSystem
+from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.world.regions import RegionMap
 
 BatchSampler = Callable[[np.random.Generator, int], np.ndarray]
 """A biased sampler: ``sampler(rng, count)`` returns a (count, n) array of points inside D."""
@@ -58,7 +58,7 @@ _CHECK_CHUNK = 1 << 17
 
 
 class _InsideBox(ob.StateValidityChecker):
-    """OMPL validity checker: a state is valid iff it lies in the closed box D (contract §1, §3)."""
+    """OMPL validity checker: a state is valid iff it lies in the closed box D ([spec §1, §3])."""
 
     def __init__(self, si: ob.SpaceInformation, bounds: np.ndarray) -> None:
         super().__init__(si)
@@ -73,7 +73,7 @@ class _InsideBox(ob.StateValidityChecker):
 
 
 class _SimpleEdgeValidator(ob.MotionValidator):
-    """OMPL motion validator: accept exactly the simple edges (contract §2) of length at most r."""
+    """OMPL motion validator: accept exactly the simple edges ([spec §2]) of length at most r."""
 
     def __init__(self, si: ob.SpaceInformation, region_map: RegionMap, radius: float) -> None:
         super().__init__(si)
@@ -229,19 +229,19 @@ def _check_sampler(sampler: Sampler) -> Sampler:
 
 
 class RoadmapBuilder:
-    """Grow the roadmap of seed §4.1 (Algorithm 1) in batches, checking only the new candidate pairs.
+    """Grow the roadmap of [PPFM §4.1] (Algorithm 1) in batches, checking only the new candidate pairs.
 
     Vertex 0 is x0; every later vertex is a milestone of OMPL's PRM (see the module docstring for what
     OMPL does and what the exact pass does). After any sequence of :meth:`add_samples` / :meth:`add_points`
-    calls, :meth:`transition_system` has exactly the edges of contract §3 on the vertices so far: every pair
+    calls, :meth:`transition_system` has exactly the edges of [spec §3] on the vertices so far: every pair
     u ≠ v at Euclidean distance at most ``radius`` (``np.linalg.norm``) whose segment is simple.
 
     Parameters
     ----------
     region_map
-        The environment (seed §3).
+        The environment ([PPFM §3]).
     radius
-        Connection radius r > 0 (seed §4.1.2).
+        Connection radius r > 0 ([PPFM §4.1.2]).
     seed
         Non-negative integer. It seeds OMPL's RNG (a local seed of the sampler's ``ou.RNG``) and the numpy
         generator handed to batch samplers, through two children of ``np.random.SeedSequence(seed)``.
@@ -254,7 +254,7 @@ class RoadmapBuilder:
 
     Examples
     --------
-    >>> from ltlplan.scenarios import fig1
+    >>> from ltlplan.world.builtins import fig1
     >>> builder = RoadmapBuilder(fig1(), radius=0.2, seed=1)
     >>> new = builder.add_samples(100)
     >>> ts = builder.transition_system()
@@ -293,7 +293,7 @@ class RoadmapBuilder:
     # -- growing ---------------------------------------------------------------------------------------
 
     def add_samples(self, count: int, sampler: Sampler | None = None) -> np.ndarray:
-        """Draw ``count`` new vertices and connect them (seed §4.1.1, Algorithm 1); return their indices.
+        """Draw ``count`` new vertices and connect them ([PPFM §4.1.1], Algorithm 1); return their indices.
 
         Parameters
         ----------
@@ -398,7 +398,7 @@ class RoadmapBuilder:
 
     @property
     def stats(self) -> dict:
-        """Parameters and per-stage seconds (contract §7 ``stats``)."""
+        """Parameters and per-stage seconds ([spec §7] ``stats``)."""
         seconds = dict(self._seconds)
         seconds["total"] = sum(seconds.values())
         return {
@@ -416,7 +416,7 @@ class RoadmapBuilder:
         }
 
     def transition_system(self) -> TransitionSystem:
-        """Return T = (V, x0, E, AP, J) of the roadmap so far (seed §4.2)."""
+        """Return T = (V, x0, E, AP, J) of the roadmap so far ([PPFM §4.2])."""
         return TransitionSystem.from_region_indices(self._points.copy(), self.edges.copy(), self.region_map,
                                                     self._regions, stats=self.stats)
 
@@ -454,15 +454,15 @@ class RoadmapBuilder:
 
 def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: int = 0,
                   sampler: Sampler = "uniform") -> TransitionSystem:
-    """Build the transition system of seed §4.1–4.2 (Algorithm 1) with ``samples`` samples and radius r.
+    """Build the transition system of [PPFM §4.1–4.2] (Algorithm 1) with ``samples`` samples and radius r.
 
     V = {x0} ∪ {m samples}, x0 is vertex 0; E is every pair within distance r whose segment is simple
-    (contract §3), each once with i < j. A thin wrapper over :class:`RoadmapBuilder`.
+    ([spec §3]), each once with i < j. A thin wrapper over :class:`RoadmapBuilder`.
 
     Parameters
     ----------
     region_map
-        The environment (seed §3).
+        The environment ([PPFM §3]).
     samples
         m, the number of samples (not counting x0).
     radius
@@ -479,7 +479,7 @@ def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: i
 
     Examples
     --------
-    >>> from ltlplan.scenarios import fig1
+    >>> from ltlplan.world.builtins import fig1
     >>> ts = build_roadmap(fig1(), samples=100, radius=0.2, seed=0)
     >>> ts.num_states
     101

@@ -1,6 +1,6 @@
-"""Built-in scenarios, shipped as package data in ``ltlplan/data`` (seed Fig. 1 and Fig. 3).
+"""Built-in scenarios, shipped as package data in ``ltlplan/data`` ([PPFM Fig. 1 a]nd Fig. 3).
 
-The seed publishes no coordinates for its figures: the built-ins are reconstructions drawn after the
+The report publishes no coordinates for its figures: the built-ins are reconstructions drawn after the
 figures' descriptions (see ``docs/scenarios.md``).
 
 Examples
@@ -17,14 +17,14 @@ from __future__ import annotations
 from importlib import resources
 
 from ltlplan.errors import InputError
-from ltlplan.regions import RegionMap
-from ltlplan.scenario import parse_scenario_text, region_map_from_dict
+from ltlplan.world.regions import RegionMap
+from ltlplan.world.scenario import parse_scenario_text, region_map_from_dict
 
 _SUFFIXES = {".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
 
 def _data_files() -> dict[str, resources.abc.Traversable]:
-    folder = resources.files("ltlplan") / "data"
+    folder = resources.files("ltlplan.world") / "data"
     out = {}
     for entry in folder.iterdir():
         suffix = "." + entry.name.rsplit(".", 1)[-1] if "." in entry.name else ""
@@ -57,10 +57,10 @@ def load(name: str) -> RegionMap:
 
 
 def fig1() -> RegionMap:
-    """Return our reconstruction of seed Fig. 1: the unit square, 5 obstacles, goals goal1-3 (seed §4.4)."""
+    """Return our reconstruction of [PPFM Fig. 1]: the unit square, 5 obstacles, goals goal1-3 [PPFM §4.4]."""
     return load("fig1")
 
 
 def fig3() -> RegionMap:
-    """Return our reconstruction of seed Fig. 3: the unit square, 6 obstacles, goal goal1 (seed §5.3)."""
+    """Return our reconstruction of [PPFM Fig. 3]: the unit square, 6 obstacles, goal goal1 ([PPFM §5.3])."""
     return load("fig3")

@@ -1,10 +1,10 @@
-"""LTL formulas and their automata, from Spot, as plain numpy arrays (seed §4.3, §5.2; contract §4).
+"""LTL formulas and their automata, from Spot, as plain numpy arrays ([PPFM §4.3, §5.2]; [spec §4]).
 
 This is the only module that imports Spot. Everything it returns is plain data: the rest of ltlplan sees
 transition tables indexed by *label set* (the distinct sets of propositions that occur on a roadmap or a
 grid), never BDDs, so each guard is evaluated once per label set and not once per edge.
 
-Reading convention (contract §4): the automaton reads the label of every visited state, the initial one
+Reading convention ([spec §4]): the automaton reads the label of every visited state, the initial one
 included, so the product's initial states are ``(x0, q)`` for every ``q`` in ``δ(q_init, J(x0))``.
 """
 
@@ -59,7 +59,7 @@ def formula_propositions(formula: str) -> tuple[str, ...]:
 
 
 def parse_formula(formula: str, propositions: Sequence[str]) -> str:
-    """Check ``formula`` against the scenario's propositions and return it stripped (contract §4).
+    """Check ``formula`` against the scenario's propositions and return it stripped ([spec §4]).
 
     Parameters
     ----------
@@ -130,7 +130,7 @@ def _enabled(conds: list, cubes: list) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class BuchiAutomaton:
-    """State-based Büchi automaton B of ``formula`` (contract §4), as arrays.
+    """State-based Büchi automaton B of ``formula`` ([spec §4]), as arrays.
 
     Attributes
     ----------
@@ -173,7 +173,7 @@ class BuchiAutomaton:
 
 
 def buchi_automaton(formula: str, propositions: Sequence[str] | None = None) -> BuchiAutomaton:
-    """Translate ``formula`` to a state-based Büchi automaton with Spot (seed §4.3; contract §4).
+    """Translate ``formula`` to a state-based Büchi automaton with Spot ([PPFM §4.3]; [spec §4]).
 
     ``spot.translate(f, 'Buchi', 'state-based')``: in Spot 2.13 the shorthand ``'BA'`` alone does not
     always give state-based acceptance.
@@ -213,7 +213,7 @@ class ParityAutomaton:
     """Complete deterministic parity automaton of ``formula``, state-based, "parity min even".
 
     A run is accepting iff the *minimum* priority seen infinitely often is even. Used on MDPs, where the
-    automaton must be deterministic (seed §5.2 generalised to full LTL).
+    automaton must be deterministic ([PPFM §5.2] generalised to full LTL).
 
     Attributes
     ----------
@@ -306,7 +306,7 @@ def accepts_lasso(
     formula
         LTL in Spot's syntax.
     prefix_labels, cycle_labels
-        The label sets J(x) of the prefix and of the (non-empty) cycle, in order (contract §4).
+        The label sets J(x) of the prefix and of the (non-empty) cycle, in order ([spec §4]).
 
     Returns
     -------
@@ -326,7 +326,7 @@ def accepts_lasso(
 def reach_avoid_parts(formula: str) -> tuple[str, str] | None:
     """Return ``(phi1, phi2)`` if ``formula`` is ``phi1 U phi2`` (or ``F phi2``) with propositional parts.
 
-    These are the seed's reach-avoid specifications (seed §5.3: ``!obstacle U goal1``), solved on the
+    These are the report's reach-avoid specifications ([PPFM §5.3]: ``!obstacle U goal1``), solved on the
     MDP by plain maximum reachability.
 
     Parameters
@@ -392,7 +392,7 @@ def evaluate(propositional_formula: str, label_sets: Sequence[frozenset[str]]) -
 
 
 def to_smv_formula(formula: str) -> str:
-    """Return ``formula`` in NuSMV's LTL syntax (for the seed's NuSMV workflow, seed §4.3).
+    """Return ``formula`` in NuSMV's LTL syntax (for the report's NuSMV workflow, [PPFM §4.3]).
 
     NuSMV has ``X F G U V`` (V is release) but no ``W`` or ``M``; those are rewritten first.
     """

@@ -1,4 +1,4 @@
-"""Reading and validating scenario files into a :class:`~ltlplan.regions.RegionMap` (seed §3; contract §1).
+"""Reading and validating scenario files into a :class:`~ltlplan.world.regions.RegionMap` [spec §1].
 
 A scenario is a YAML or JSON mapping with the keys ``name`` (optional), ``bounds``, ``initial``,
 ``free_label`` (optional) and ``regions``; see ``docs/scenarios.md``. Everything a user can get wrong is
@@ -21,7 +21,7 @@ import shapely
 import yaml
 
 from ltlplan.errors import InputError
-from ltlplan.regions import Region, RegionMap
+from ltlplan.world.regions import Region, RegionMap
 
 PROPOSITION_PATTERN = r"[A-Za-z_][A-Za-z0-9_]*"
 _PROPOSITION = re.compile(PROPOSITION_PATTERN + r"\Z")
@@ -42,7 +42,7 @@ _OVERLAP_RTOL = 1e-9
 
 
 def proposition_problem(name: Any) -> str | None:
-    """Return why ``name`` cannot be an atomic proposition, or None if it can (contract §1).
+    """Return why ``name`` cannot be an atomic proposition, or None if it can ([spec §1]).
 
     A proposition matches ``[A-Za-z_][A-Za-z0-9_]*`` and is not read differently by Spot's LTL parser:
     not ``true``/``false`` (any case), not an operator letter (``U R W M V``) or ``xor``, and not starting
@@ -122,7 +122,7 @@ def parse_scenario_text(text: str, source: str, fmt: str = "yaml") -> Any:
 
 
 def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
-    """Read a scenario file (YAML or JSON), a mapping, or a built-in name into a RegionMap (contract §1).
+    """Read a scenario file (YAML or JSON), a mapping, or a built-in name into a RegionMap ([spec §1]).
 
     Parameters
     ----------
@@ -138,7 +138,7 @@ def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
     Raises
     ------
     InputError
-        Unreadable file, syntax error, or any invalid entry (contract §1), naming file and entry.
+        Unreadable file, syntax error, or any invalid entry ([spec §1]), naming file and entry.
 
     Examples
     --------
@@ -156,7 +156,7 @@ def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
     path = Path(source)
     label = os.fspath(source)
     if not path.exists():
-        from ltlplan import scenarios  # scenarios imports this module
+        from ltlplan.world import builtins as scenarios  # builtins imports this module
 
         if label in scenarios.available():
             return scenarios.load(label)
@@ -298,7 +298,7 @@ def _region(data: Any, k: int, dim: int, source: str) -> Region:
 
 
 def region_map_from_dict(data: Any, source: str = "scenario", default_name: str = "") -> RegionMap:
-    """Validate a parsed scenario mapping and return its RegionMap (seed §3; contract §1).
+    """Validate a parsed scenario mapping and return its RegionMap ([PPFM §3]; [spec §1]).
 
     Parameters
     ----------
@@ -389,7 +389,7 @@ def _check_overlaps(regions: tuple[Region, ...], source: str) -> None:
 
 
 def region_map_to_dict(region_map: RegionMap) -> dict:
-    """Return the scenario mapping of a RegionMap: ``region_map_from_dict`` reads it back (contract §1)."""
+    """Return the scenario mapping of a RegionMap: ``region_map_from_dict`` reads it back ([spec §1])."""
     regions = []
     for region in region_map.regions:
         entry: dict[str, Any] = {"name": region.name, "labels": sorted(region.labels)}

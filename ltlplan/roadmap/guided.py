@@ -1,7 +1,7 @@
-"""Uniform and automaton-guided sampling of the configuration space (seed §4.1.1, §4.3).
+"""Uniform and automaton-guided sampling of the configuration space ([PPFM §4.1.1, §4.3]).
 
-The seed's modified PRM draws i.i.d. samples whose distribution has support on all of D (seed §4.1.1);
-probabilistic completeness (seed §4.3) rests on nothing else. This module keeps that guarantee while
+The report's modified PRM draws i.i.d. samples whose distribution has support on all of D ([PPFM §4.1.1]);
+probabilistic completeness ([PPFM §4.3]) rests on nothing else. This module keeps that guarantee while
 spending most samples where the *specification* needs them. The roadmap is grown in batches; after each
 batch the product T × B is read cheaply (:func:`product_reachability`: reachability from the initial
 product states and one strongly-connected-component pass, no search) and the next batch is drawn from a
@@ -15,7 +15,7 @@ mixture (:class:`GuidedSampler`) of
   automaton state closer to an accepting cycle (:class:`AutomatonGuide`; the biased sampling towards
   the next automaton state of Kantaros and Zavlanos, STyLuS*, 2020);
 - **boundary pairs** straddling the boundary of those regions, closer than r, because a simple edge
-  (seed §4.1.3) into a region needs a vertex on each side of its boundary, close together;
+  ([PPFM §4.1.3]) into a region needs a vertex on each side of its boundary, close together;
 - **frontier** samples within r of reached roadmap vertices that have few edges (expansive-space
   sampling);
 - **bridge** samples: midpoints of short segments whose two ends lie in regions that would end every
@@ -26,7 +26,7 @@ The shares adapt to what each component achieved in earlier batches, the uniform
 below its floor. ``docs/guided_sampling.md`` describes the algorithm, its sources and the completeness
 argument. :func:`guided_roadmap` builds a guided roadmap of m samples; :func:`plan_until_found` is the
 anytime planner (uniform or guided). Everything here is plain numpy and scipy: OMPL stays inside
-:mod:`ltlplan.roadmap`, Spot inside :mod:`ltlplan.automaton`.
+:mod:`ltlplan.roadmap.prm`, Spot inside :mod:`ltlplan.automata`.
 """
 
 from __future__ import annotations
@@ -43,14 +43,14 @@ import shapely
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
-from ltlplan.automaton import BuchiAutomaton, buchi_automaton
+from ltlplan.automata import BuchiAutomaton, buchi_automaton
 from ltlplan.errors import InputError
-from ltlplan.product import product_arrays
-from ltlplan.regions import RegionMap
-from ltlplan.transys import TransitionSystem
+from ltlplan.planning.product import product_arrays
+from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.world.regions import RegionMap
 
 if TYPE_CHECKING:
-    from ltlplan.results import Plan
+    from ltlplan.planning.plan import Plan
 
 SAMPLERS = ("uniform", "guided")
 """Names accepted by ``sampler=`` throughout ltlplan."""
@@ -67,11 +67,11 @@ _REJECTION_ROUNDS = 4
 
 @dataclass(frozen=True)
 class GuidanceShares:
-    """Shares of each batch drawn by each component of the guided sampler (seed §4.1.1, §4.3).
+    """Shares of each batch drawn by each component of the guided sampler ([PPFM §4.1.1, §4.3]).
 
     The shares must be non-negative and sum to 1. ``uniform`` must be positive: it is the fixed share
     that keeps the support of the sampling distribution equal to D, on which probabilistic completeness
-    rests (seed §4.3). A component with nothing to do (no target region, no blocking region) hands its
+    rests ([PPFM §4.3]). A component with nothing to do (no target region, no blocking region) hands its
     share to the uniform component, so the bias only ever weakens.
     """
 
@@ -90,7 +90,7 @@ class GuidanceShares:
             raise InputError(f"guidance shares must sum to 1, got {values.sum():g}", source="shares")
         if self.uniform <= 0:
             raise InputError("the uniform share must be positive, so that every part of D can be sampled "
-                             "(probabilistic completeness, seed §4.3)", source="shares")
+                             "(probabilistic completeness, [PPFM §4.3])", source="shares")
 
     def as_array(self) -> np.ndarray:
         """The shares in the order uniform, lead, region, boundary, frontier, bridge."""
@@ -141,7 +141,7 @@ def _ball(count: int, dim: int, radius: float, rng: np.random.Generator) -> np.n
 class RegionGeometry:
     """Sampling data for the regions of a map: pieces to sample interiors, elements to sample boundaries.
 
-    Region ``k`` is ``region_map.regions[k]``; index ``len(regions)`` is the free region (contract §1).
+    Region ``k`` is ``region_map.regions[k]``; index ``len(regions)`` is the free region ([spec §1]).
     Interiors are cut into pieces that are easy to sample exactly: boxes (any n) and triangles (2-D
     polygons, by constrained Delaunay triangulation, holes respected). Boundaries are cut into elements:
     box faces (any n) and polygon ring segments (2-D); elements lying on the boundary of D are left out,
@@ -273,7 +273,7 @@ class RegionGeometry:
     # -- draws ------------------------------------------------------------------------------------
 
     def uniform(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        """``count`` i.i.d. points uniform over the box D (seed §4.1.1)."""
+        """``count`` i.i.d. points uniform over the box D ([PPFM §4.1.1])."""
         bounds = np.asarray(self.region_map.bounds, dtype=float)
         return bounds[:, 0] + rng.random((count, bounds.shape[0])) * (bounds[:, 1] - bounds[:, 0])
 
@@ -329,7 +329,7 @@ class RegionGeometry:
         A boundary element of region k is drawn with probability ∝ ``weights[k]`` × its share of k's
         boundary, a point b uniform on it, and the pair is ``b + u1``, ``b − u2`` with ``u1``, ``u2``
         uniform in the half-ball of radius r/2 on the outer and inner side. Such a pair can carry the
-        simple edge into the region (seed §4.1.3) that uniform sampling needs many samples to produce.
+        simple edge into the region ([PPFM §4.1.3]) that uniform sampling needs many samples to produce.
         Regions without boundary elements (the free region, regions covering D) get uniform points.
         """
         dim = self.region_map.dim
@@ -464,7 +464,7 @@ def _bfs_distance(adjacency: np.ndarray, targets: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class AutomatonGuide:
-    """Which regions move which automaton states towards acceptance (seed §4.3; Bhatia et al. 2010).
+    """Which regions move which automaton states towards acceptance ([PPFM §4.3]; Bhatia et al. 2010).
 
     Only transitions that some region of the map can enable count (a guard ``goal1 & goal2`` cannot
     hold on a map whose regions carry one goal each).
@@ -472,7 +472,7 @@ class AutomatonGuide:
     Attributes
     ----------
     automaton
-        The state-based Büchi automaton B of the formula (contract §4).
+        The state-based Büchi automaton B of the formula ([spec §4]).
     region_table
         (K + 1, Q, Q) bool: reading the label of region k enables q → q2 (free region last).
     distance
@@ -535,7 +535,7 @@ class AutomatonGuide:
 
 @dataclass(frozen=True, eq=False)
 class ProductReach:
-    """Reachability in the product T × B from its initial states, without any search (seed §4.3).
+    """Reachability in the product T × B from its initial states, without any search ([PPFM §4.3]).
 
     Attributes
     ----------
@@ -577,10 +577,11 @@ def _label_tables(ts: TransitionSystem, automaton: BuchiAutomaton,
 
 def _product_graph(edges: np.ndarray, label_index: np.ndarray, tables: np.ndarray, n: int,
                    initial: np.ndarray, entry_cost: np.ndarray | None = None) -> sp.csr_matrix:
-    """Sparse graph of the product of the lattice abstraction with an automaton (contract §4).
+    """Sparse graph of the product of the lattice abstraction with an automaton ([spec §4]).
 
-    Unlike :func:`ltlplan.product.product_arrays` (the roadmap's product, symmetric edge lengths, reachable
-    part only), edges here cost the *entry* cost of their target cell and a virtual root joins all starts.
+    Unlike :func:`~ltlplan.planning.product.product_arrays` (the roadmap's product, symmetric edge
+    lengths, reachable part only), edges here cost the *entry* cost of their target cell and a virtual
+    root joins all starts.
 
     State (v, q) has index ``v * Q + q``; (u, q) → (v, q2) for every edge {u, v} in either direction and
     every q → q2 enabled by the label of v (``tables[label_index[v], q, q2]``). One extra state, index
@@ -619,10 +620,10 @@ def product_reachability(ts: TransitionSystem, automaton: BuchiAutomaton, *,
                          cache: dict[frozenset[str], np.ndarray] | None = None) -> ProductReach:
     """Return which product states of T × B are reachable and whether an accepting lasso exists.
 
-    The product (contract §4) has states (x, q); its initial states are (x0, q) for q ∈ δ(q_init, J(x0));
+    The product ([spec §4]) has states (x, q); its initial states are (x0, q) for q ∈ δ(q_init, J(x0));
     (u, q) → (v, q2) whenever u → v is an edge of T and q → q2 is enabled by J(v). This is the cheap
     found-ness check of the anytime planner: one breadth-first search and one strongly-connected-component
-    pass, vectorized over edges (seed §4.3).
+    pass, vectorized over edges ([PPFM §4.3]).
 
     Parameters
     ----------
@@ -673,10 +674,10 @@ def _walk_back(pred: np.ndarray, source: int, target: int) -> list[int]:
 
 @dataclass(frozen=True, eq=False)
 class LatticeLead:
-    """The *lead* of Bhatia, Kavraki and Vardi (2010) on a lattice abstraction of the map (seed §4.3).
+    """The *lead* of Bhatia, Kavraki and Vardi (2010) on a lattice abstraction of the map ([PPFM §4.3]).
 
     D is cut into a regular grid of cells; the cell centres form a lattice roadmap whose edges join
-    axis neighbours whose connecting segment is a simple edge (seed §4.1.3), each centre labelled like
+    axis neighbours whose connecting segment is a simple edge ([PPFM §4.1.3]), each centre labelled like
     the map labels it. The product of this lattice with the Büchi automaton is small, and its cheapest
     accepting lasso (each step costing more next to walls) is a sequence of (cell, automaton state)
     pairs that the real roadmap can follow: the lead. The guided sampler puts samples in the cells where
@@ -840,26 +841,26 @@ _COMPONENTS = ("uniform", "lead", "region", "boundary", "frontier", "bridge")
 
 @dataclass(eq=False)
 class GuidedSampler:
-    """Batch sampler biased by the product T × B read after the previous batch (seed §4.1.1, §4.3).
+    """Batch sampler biased by the product T × B read after the previous batch ([PPFM §4.1.1, §4.3]).
 
-    A :data:`ltlplan.roadmap.BatchSampler`: ``sampler(rng, count)`` returns a (count, n) array of points
+    A :data:`ltlplan.roadmap.prm.BatchSampler`: ``sampler(rng, count)`` returns a (count, n) array of points
     of D. Call :meth:`observe` with the current roadmap before each batch; until the first call the
     roadmap is taken to be x0 alone. Each batch is a mixture (see :class:`GuidanceShares`) of uniform
     samples over D; steps from the reached roadmap towards the *target regions* (those whose labels
     enable a progress transition of the lead, :meth:`AutomatonGuide.lead`); samples inside and on the
     boundary of the target regions; samples near the reached frontier of the roadmap; and bridge-test
     samples in narrow passages between regions that no reached automaton state may enter. The uniform
-    share keeps the support of every batch equal to D, so probabilistic completeness (seed §4.3) is
+    share keeps the support of every batch equal to D, so probabilistic completeness ([PPFM §4.3]) is
     kept. All randomness comes from the ``rng`` of each call: the same seed gives the same samples.
 
     Parameters
     ----------
     region_map
-        The environment (seed §3).
+        The environment ([PPFM §3]).
     automaton
         Büchi automaton of the specification.
     radius
-        The PRM connection radius r (seed §4.1.2); steps, boundary pairs and frontier samples stay
+        The PRM connection radius r ([PPFM §4.1.2]); steps, boundary pairs and frontier samples stay
         within it.
     shares
         Mixture weights before adaptation; ``shares.uniform`` is also the floor of the uniform share.
@@ -1010,7 +1011,7 @@ class GuidedSampler:
             split[2 if shares[2] > 0 else 0] += 1
         if count > 0 and split[0] == 0:
             # A batch of one to three samples rounds the uniform share down to nothing; every batch keeps
-            # at least one uniform sample, so the uniform samples grow without bound (seed §4.3).
+            # at least one uniform sample, so the uniform samples grow without bound ([PPFM §4.3]).
             split[int(np.argmax(split))] -= 1
             split[0] = 1
         return split
@@ -1093,18 +1094,18 @@ def _check_positive_int(value: object, name: str) -> int:
 def guided_roadmap(region_map: RegionMap, formula: str | BuchiAutomaton, samples: int, radius: float, *,
                    seed: int = 0, shares: GuidanceShares | None = None, first: int = 10,
                    growth: float = 1.5) -> TransitionSystem:
-    """Build the roadmap of seed §4.1–4.2 with ``samples`` guided samples (seed §4.1.1, §4.3).
+    """Build the roadmap of [PPFM §4.1–4.2] with ``samples`` guided samples ([PPFM §4.1.1, §4.3]).
 
     The roadmap is grown in the batches of :func:`batch_schedule`; before each batch a
     :class:`GuidedSampler` reads the product of the roadmap so far with the Büchi automaton of
     ``formula`` and biases the next batch (``docs/guided_sampling.md``). Vertices and edges follow
-    contract §3 exactly (x0 is vertex 0; every simple pair within r is an edge); only the distribution
+    [spec §3] exactly (x0 is vertex 0; every simple pair within r is an edge); only the distribution
     of the samples differs from ``sampler="uniform"``, and a fixed share of every batch is uniform over D.
 
     Parameters
     ----------
     region_map
-        The environment (seed §3).
+        The environment ([PPFM §3]).
     formula
         LTL formula over the map's propositions, or its Büchi automaton.
     samples
@@ -1126,12 +1127,12 @@ def guided_roadmap(region_map: RegionMap, formula: str | BuchiAutomaton, samples
 
     Examples
     --------
-    >>> from ltlplan.scenarios import fig1
+    >>> from ltlplan.world.builtins import fig1
     >>> ts = guided_roadmap(fig1(), "G(!obstacle & F goal1 & F goal2 & F goal3)", 200, 0.2, seed=3)
     >>> ts.num_states
     201
     """
-    from ltlplan.roadmap import RoadmapBuilder  # OMPL is only needed once a roadmap is built
+    from ltlplan.roadmap.prm import RoadmapBuilder  # OMPL is only needed once a roadmap is built
 
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
         raise InputError(f"must be a non-negative integer, got {samples!r}", source="samples")
@@ -1154,16 +1155,16 @@ def plan_until_found(region_map: RegionMap, formula: str, *, radius: float, seed
                      search_budget: float | None = None) -> Plan:
     """Grow the roadmap in batches until an accepting lasso exists or ``max_samples`` are spent.
 
-    The anytime form of seed §4 (Algorithm 1 then §4.3): after every batch the product T × B is checked
+    The anytime form of [PPFM §4] (Algorithm 1 then §4.3): after every batch the product T × B is checked
     cheaply for an accepting lasso (:func:`product_reachability`: one breadth-first search and one
-    strongly-connected-component pass, no search for the cheapest lasso); the cheapest lasso (contract §4)
-    is searched once, on the final roadmap. Probabilistic completeness (seed §4.3) means that, for a
+    strongly-connected-component pass, no search for the cheapest lasso); the cheapest lasso ([spec §4])
+    is searched once, on the final roadmap. Probabilistic completeness ([PPFM §4.3]) means that, for a
     satisfiable specification with some clearance, the loop stops with probability 1 as the budget grows.
 
     Parameters
     ----------
     region_map
-        The environment (seed §3).
+        The environment ([PPFM §3]).
     formula
         LTL formula over the map's propositions.
     radius
@@ -1183,7 +1184,8 @@ def plan_until_found(region_map: RegionMap, formula: str, *, radius: float, seed
     shares
         Mixture weights of the guided sampler.
     search_budget
-        Seconds for the final cheapest-lasso search (see :func:`ltlplan.planner.plan_on_transition_system`).
+        Seconds for the final cheapest-lasso search (see
+        :func:`~ltlplan.planning.planner.plan_on_transition_system`).
 
     Returns
     -------
@@ -1194,14 +1196,14 @@ def plan_until_found(region_map: RegionMap, formula: str, *, radius: float, seed
 
     Examples
     --------
-    >>> from ltlplan.scenarios import fig1
+    >>> from ltlplan.world.builtins import fig1
     >>> plan = plan_until_found(fig1(), "G(!obstacle & F goal1 & F goal2 & F goal3)", radius=0.2,
     ...                         seed=1, sampler="guided", max_samples=2000)
     >>> plan.found, plan.verify().ok, plan.transition_system.stats["until_found"]["samples_needed"]
     (True, True, 100)
     """
-    from ltlplan.planner import plan_on_transition_system
-    from ltlplan.roadmap import RoadmapBuilder
+    from ltlplan.planning.planner import plan_on_transition_system
+    from ltlplan.roadmap.prm import RoadmapBuilder
 
     started = time.perf_counter()
     sampler = _check_sampler(sampler)

@@ -1,15 +1,15 @@
-"""The product T × B and its cheapest accepting lasso (seed §4.3; contract §4).
+"""The product T × B and its cheapest accepting lasso ([PPFM §4.3]; [spec §4]).
 
-The seed hands T and ¬φ to NuSMV and takes the counterexample as the plan (seed §4.3). Here the same
+The report hands T and ¬φ to NuSMV and takes the counterexample as the plan ([PPFM §4.3]). Here the same
 synthesis is done directly, with a guarantee the model checker does not give: the returned lasso is the
-*cheapest* accepting lasso of the product, its cost being the Euclidean length walked (contract §4).
+*cheapest* accepting lasso of the product, its cost being the Euclidean length walked ([spec §4]).
 
 Product
 -------
 A product state is a pair (x, q) of a vertex x of T and a state q of the state-based Büchi automaton B;
 its *global index* is ``x * Q + q``. There is an edge (x, q) → (y, q2) iff x → y is an edge of T and B may
 move q → q2 reading J(y), the label of the *target* vertex (the automaton reads every visited vertex,
-x0 included, contract §4). Its weight is the Euclidean length of x → y. The initial states are (x0, q)
+x0 included, [spec §4]). Its weight is the Euclidean length of x → y. The initial states are (x0, q)
 for every q in δ(q_init, J(x0)). Only the part reachable from them is kept, renumbered ``0 … K−1`` in
 increasing global index (:attr:`ProductGraph.states` maps back).
 
@@ -21,7 +21,7 @@ e back to e through an accepting state p. For an accepting p,
     cost(p) = min over e of  d(s, e) + d(e, p) + d(p, e),
 
 where d(s, ·) is the distance from the initial states and e = p means the shortest cycle through p (not
-"the shortest path to p, then p's shortest cycle", which is not optimal, contract §4). The optimum is the
+"the shortest path to p, then p's shortest cycle", which is not optimal, [spec §4]). The optimum is the
 least cost(p) over the *candidates*: the accepting states in non-trivial strongly connected components
 (only those lie on a cycle, and e ranges over p's component). Evaluating cost(p) exactly takes a forward
 and a reverse Dijkstra from p. The search evaluates as few candidates as it can, by branch and bound over
@@ -57,8 +57,8 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 if TYPE_CHECKING:
-    from ltlplan.automaton import BuchiAutomaton
-    from ltlplan.transys import TransitionSystem
+    from ltlplan.automata import BuchiAutomaton
+    from ltlplan.roadmap.transys import TransitionSystem
 
 _NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker
 # Groups of at most this many candidates are evaluated exactly (one Dijkstra call for all of them)
@@ -68,7 +68,7 @@ _LEAF = 4
 
 @dataclass(frozen=True, eq=False)
 class ProductGraph:
-    """The reachable part of the product T × B as a weighted sparse graph (seed §4.3; contract §4).
+    """The reachable part of the product T × B as a weighted sparse graph ([PPFM §4.3]; [spec §4]).
 
     Attributes
     ----------
@@ -139,7 +139,7 @@ def product_arrays(
     accepting: np.ndarray,
     points: np.ndarray | None = None,
 ) -> ProductGraph:
-    """Build the reachable product from plain arrays (seed §4.3; contract §4).
+    """Build the reachable product from plain arrays ([PPFM §4.3]; [spec §4]).
 
     Parameters
     ----------
@@ -219,14 +219,14 @@ def product_arrays(
 
 
 def build_product(ts: TransitionSystem, automaton: BuchiAutomaton) -> ProductGraph:
-    """Return the reachable part of T × B (seed §4.3; contract §4).
+    """Return the reachable part of T × B ([PPFM §4.3]; [spec §4]).
 
     Parameters
     ----------
     ts
         The transition system (roadmap) T.
     automaton
-        The state-based Büchi automaton B (:func:`ltlplan.automaton.buchi_automaton`); any object with
+        The state-based Büchi automaton B (:func:`ltlplan.automata.buchi_automaton`); any object with
         ``transitions_for``, ``initial`` and ``accepting`` will do.
 
     Returns
@@ -237,8 +237,8 @@ def build_product(ts: TransitionSystem, automaton: BuchiAutomaton) -> ProductGra
     Examples
     --------
     >>> import numpy as np
-    >>> from ltlplan.transys import TransitionSystem
-    >>> from ltlplan.automaton import buchi_automaton
+    >>> from ltlplan.roadmap.transys import TransitionSystem
+    >>> from ltlplan.automata import buchi_automaton
     >>> ts = TransitionSystem.from_arrays(np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0, 1]]),
     ...                                   [{"a"}, {"b"}])
     >>> product = build_product(ts, buchi_automaton("G F b", ["a", "b"]))
@@ -254,7 +254,7 @@ def build_product(ts: TransitionSystem, automaton: BuchiAutomaton) -> ProductGra
 
 @dataclass(frozen=True, eq=False)
 class Lasso:
-    """Result of the lasso search (seed §4.3; contract §4).
+    """Result of the lasso search ([PPFM §4.3]; [spec §4]).
 
     Attributes
     ----------
@@ -455,7 +455,7 @@ def _walk_back(predecessors: np.ndarray, target: int) -> list[int]:
 
 
 def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None) -> Lasso:
-    """Return the minimum-cost accepting lasso of the product (seed §4.3; contract §4).
+    """Return the minimum-cost accepting lasso of the product ([PPFM §4.3]; [spec §4]).
 
     Parameters
     ----------

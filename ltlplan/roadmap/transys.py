@@ -1,7 +1,7 @@
-"""The finite transition system T = (X, x0, Δ, AP, J) of seed Def. 2.1 / §4.2, and its exports.
+"""The finite transition system T = (X, x0, Δ, AP, J) of [PPFM Def. 2.1] / §4.2, and its exports.
 
-Exports: the ``roadmap`` object of the JSON output (contract §7) and a NuSMV model whose counterexample
-to ``LTLSPEC !(formula)`` is a trajectory satisfying the formula, as the seed used it (seed §4.3).
+Exports: the ``roadmap`` object of the JSON output ([spec §7]) and a NuSMV model whose counterexample
+to ``LTLSPEC !(formula)`` is a trajectory satisfying the formula, as the report used it ([PPFM §4.3]).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ltlplan.errors import InputError
-from ltlplan.regions import RegionMap
+from ltlplan.world.regions import RegionMap
 
 # Words NuSMV reserves (NuSMV 2.6 user manual, "Reserved keywords", plus its LTL/CTL operators):
 # a proposition spelled like one cannot be a DEFINE name.
@@ -38,7 +38,7 @@ def _canonical_label_sets(sets: Iterable[frozenset[str]]) -> tuple[frozenset[str
 
 @dataclass(frozen=True, eq=False)
 class TransitionSystem:
-    """Roadmap as a transition system (seed §4.2; contract §3).
+    """Roadmap as a transition system ([PPFM §4.2]; [spec §3]).
 
     Attributes
     ----------
@@ -55,7 +55,7 @@ class TransitionSystem:
     region_map
         The map the roadmap was built on (None for hand-made systems in tests).
     stats
-        Sampling parameters and per-stage seconds (see :func:`ltlplan.roadmap.build_roadmap`).
+        Sampling parameters and per-stage seconds (see :func:`ltlplan.roadmap.prm.build_roadmap`).
     """
 
     points: np.ndarray
@@ -74,7 +74,7 @@ class TransitionSystem:
     def from_region_indices(cls, points: np.ndarray, edges: np.ndarray, region_map: RegionMap,
                             region_index: np.ndarray | None = None, *, stats: dict | None = None,
                             ) -> TransitionSystem:
-        """Return T with J(x) = L(R_k) for the region R_k of each vertex (seed §4.2).
+        """Return T with J(x) = L(R_k) for the region R_k of each vertex ([PPFM §4.2]).
 
         Parameters
         ----------
@@ -111,7 +111,7 @@ class TransitionSystem:
             (N, n) vertex coordinates; vertex 0 is the initial state.
         edges
             (E, 2) vertex pairs in either orientation; stored as ``i < j``, each once, sorted. A self-loop
-            or an index outside 0..N-1 is refused (contract §3: no self-loops).
+            or an index outside 0..N-1 is refused ([spec §3]: no self-loops).
         labels
             J(x) per vertex, N iterables of proposition names.
         propositions
@@ -166,7 +166,7 @@ class TransitionSystem:
 
     @classmethod
     def from_json_dict(cls, data: Mapping, region_map: RegionMap | None = None) -> TransitionSystem:
-        """Return the transition system of a ``roadmap`` object of contract §7 (inverse of
+        """Return the transition system of a ``roadmap`` object of [spec §7] (inverse of
         :meth:`to_json_dict`). With ``region_map``, AP is the map's and the dimensions must agree."""
         source = "roadmap"
         if not isinstance(data, Mapping):
@@ -249,7 +249,7 @@ class TransitionSystem:
     # -- exports -----------------------------------------------------------------------------------------
 
     def to_json_dict(self) -> dict:
-        """Return the ``roadmap`` object of contract §7: ``points`` (x0 first), ``edges`` (i < j, once),
+        """Return the ``roadmap`` object of [spec §7]: ``points`` (x0 first), ``edges`` (i < j, once),
         ``labels`` (sorted proposition lists per vertex)."""
         label_lists = [sorted(s) for s in self.label_sets]
         return {
@@ -259,7 +259,7 @@ class TransitionSystem:
         }
 
     def to_smv(self, formula: str | None = None) -> str:
-        """Return T as a NuSMV model; with a formula, add ``LTLSPEC !(formula)`` (seed §4.3).
+        """Return T as a NuSMV model; with a formula, add ``LTLSPEC !(formula)`` ([PPFM §4.3]).
 
         A counterexample NuSMV gives for ``LTLSPEC !(formula)`` is a trajectory of T that satisfies the
         formula. The model has one state variable over ``0..N-1`` with ``init`` 0; the transitions are a
@@ -271,7 +271,7 @@ class TransitionSystem:
         ----------
         formula
             LTL in Spot's syntax over ``propositions``; converted with
-            :func:`ltlplan.automaton.to_smv_formula`.
+            :func:`ltlplan.automata.to_smv_formula`.
 
         Raises
         ------
@@ -286,8 +286,8 @@ class TransitionSystem:
             var += "_"
         n = self.num_states
         header = [
-            f"-- ltlplan transition system (seed §4.2): {n} states, {self.num_edges} undirected edges",
-            "-- a counterexample to the LTLSPEC is a trajectory that satisfies the formula (seed §4.3)",
+            f"-- ltlplan transition system ([PPFM §4.2]): {n} states, {self.num_edges} undirected edges",
+            "-- a counterexample to the LTLSPEC is a trajectory that satisfies the formula ([PPFM §4.3])",
             "MODULE main",
             "VAR",
             f"  {var} : 0..{n - 1};",
@@ -303,7 +303,7 @@ class TransitionSystem:
             defines.append(f"  {p} := {_smv_member(var, members)};")
         text = "\n".join(header) + "\n" + body + "\n".join(defines) + "\n"
         if formula is not None:
-            from ltlplan.automaton import parse_formula, to_smv_formula  # keeps Spot off the import path
+            from ltlplan.automata import parse_formula, to_smv_formula  # keeps Spot off the import path
 
             parse_formula(formula, self.propositions)
             text += f"LTLSPEC !({to_smv_formula(formula)})\n"

@@ -1,4 +1,4 @@
-"""Results of planning: :class:`Plan`, which can check and draw itself (seed §4.3–4.4; contract §4, §7).
+"""Results of planning: :class:`Plan`, which can check and draw itself ([PPFM §4.3–4.4]; [spec §4, §7]).
 
 A plan is a lasso of the roadmap T: ``prefix_states`` (starting at vertex 0) followed by ``cycle_states``
 repeated forever. :meth:`Plan.verify` re-checks it from first principles, sharing no code with the search:
@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ltlplan.automaton import accepts_lasso
-from ltlplan.transys import TransitionSystem
+from ltlplan.automata import accepts_lasso
+from ltlplan.roadmap.transys import TransitionSystem
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -35,9 +35,9 @@ class PlanCheck:
     Attributes
     ----------
     passed
-        Name of each check that ran and whether it passed: ``structure`` (lasso shape, contract §4),
+        Name of each check that ran and whether it passed: ``structure`` (lasso shape, [spec §4]),
         ``edges`` (every step is an edge of T), ``labels`` (T's labels agree with the map), ``simple``
-        (every segment is simple in the map, contract §2), ``radius`` (no segment longer than r), ``cost``
+        (every segment is simple in the map, [spec §2]), ``radius`` (no segment longer than r), ``cost``
         (the reported cost is the walked length) and ``accepted`` (Spot accepts the lasso's word).
     failures
         One message per failed check, naming the offending step.
@@ -60,7 +60,7 @@ class PlanCheck:
 
 @dataclass(frozen=True, eq=False)
 class Plan:
-    """A motion plan: the cheapest accepting lasso of the roadmap T for an LTL formula (seed §4.3).
+    """A motion plan: the cheapest accepting lasso of the roadmap T for an LTL formula ([PPFM §4.3]).
 
     Attributes
     ----------
@@ -69,13 +69,13 @@ class Plan:
     formula
         The formula, in Spot's syntax.
     prefix_states, cycle_states
-        Vertex indices of T (contract §4): the prefix starts at vertex 0 and is empty only when
+        Vertex indices of T ([spec §4]): the prefix starts at vertex 0 and is empty only when
         ``cycle_states[0] == 0``; the cycle is never empty when found. Both empty when not found.
     cost
         Euclidean length of every edge walked once (prefix, the edge into the cycle, the cycle and its
         closing edge); None when not found.
     optimal
-        Whether ``cost`` is proven minimal over the accepting lassos of T × B (contract §4). False only when
+        Whether ``cost`` is proven minimal over the accepting lassos of T × B ([spec §4]). False only when
         a ``search_budget`` ran out.
     lower_bound
         Certified lower bound on the optimal cost (``== cost`` when optimal, ``inf`` when not found).
@@ -90,11 +90,11 @@ class Plan:
     samples, radius, seed, sampler
         The roadmap's parameters (None for a hand-made T).
     search_stats
-        Counters of the lasso search (:class:`ltlplan.product.Lasso`).
+        Counters of the lasso search (:class:`ltlplan.planning.product.Lasso`).
 
     Examples
     --------
-    >>> from ltlplan.planner import plan
+    >>> from ltlplan.planning.planner import plan
     >>> p = plan("fig1", "G !obstacle & G F goal1", samples=100, seed=0)
     >>> p.found, int(p.prefix_states[0]), p.verify().ok
     (True, 0, True)
@@ -138,13 +138,13 @@ class Plan:
         return np.stack([walk[:-1], walk[1:]], axis=1)
 
     def verify(self, *, strict: bool = True) -> PlanCheck:
-        """Check the plan independently of the search that produced it (seed §4.3; contract §2–§4).
+        """Check the plan independently of the search that produced it ([PPFM §4.3]; [spec §2–§4]).
 
-        The checks: the lasso's shape (contract §4); every step, including last(prefix) → cycle[0] and
+        The checks: the lasso's shape ([spec §4]); every step, including last(prefix) → cycle[0] and
         last(cycle) → cycle[0], is an edge of T; T's labels agree with ``region_map.label`` at the
         vertices; every segment is simple in the continuous map (``region_map.simple_edges``) and no
         longer than the radius; the reported cost equals the walked length (relative 1e-9); and the word
-        J(prefix) J(cycle)^ω is accepted by Spot (:func:`ltlplan.automaton.accepts_lasso`), with the labels
+        J(prefix) J(cycle)^ω is accepted by Spot (:func:`ltlplan.automata.accepts_lasso`), with the labels
         recomputed from the map when there is one. A plan with ``found=False`` only has its shape checked.
 
         Parameters
@@ -212,7 +212,7 @@ class Plan:
         return check
 
     def to_json_dict(self) -> dict:
-        """Return the ``plan --json`` object of contract §7.
+        """Return the ``plan --json`` object of [spec §7].
 
         ``found``, ``formula``, ``cost`` (null when not found), ``prefix_states``, ``cycle_states``,
         ``prefix``, ``cycle`` (coordinates), ``roadmap`` (:meth:`TransitionSystem.to_json_dict`) and
@@ -244,7 +244,7 @@ class Plan:
         }
 
     def plot(self, ax: Axes | None = None, **kwargs) -> Axes:
-        """Draw the plan over its map and roadmap, as seed Fig. 2 (f) (:func:`ltlplan.viz.plan.plot_plan`)."""
+        """Draw the plan over its map and roadmap ([PPFM Fig. 2 (f)]): :func:`~ltlplan.viz.plan.plot_plan`."""
         from ltlplan.viz.plan import plot_plan
 
         return plot_plan(self, ax=ax, **kwargs)
@@ -252,7 +252,7 @@ class Plan:
 
 def _structure_problem(found: bool, prefix: np.ndarray, cycle: np.ndarray, cost: float | None,
                        num_states: int) -> str | None:
-    """Return what is wrong with the lasso's shape (contract §4), or None."""
+    """Return what is wrong with the lasso's shape ([spec §4]), or None."""
     if not found:
         if len(prefix) or len(cycle) or cost is not None:
             return "a plan that was not found must have empty prefix and cycle and no cost"

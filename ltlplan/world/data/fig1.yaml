@@ -1,9 +1,9 @@
-# Reconstruction of the environment of seed Fig. 1 (PRM planning, seed §4.4).
-# The seed publishes no coordinates: every number below is our own drawing after the figure's
+# Reconstruction of the environment of [PPFM Fig. 1] (PRM planning, [PPFM §4.4]).
+# The report publishes no coordinates: every number below is our own drawing after the figure's
 # description. R1, R3, R4, R5, R7 are obstacles; R2, R6, R8 are the goals goal1, goal2, goal3.
-# The seed's R9 is the free space: here it is the implicit free region (free_label "free"), so only
+# The report's R9 is the free space: here it is the implicit free region (free_label "free"), so only
 # R1-R8 are listed. R5 is a thin L-shaped wall (0.05 wide): a short edge of length < 0.2 between two
-# free points can cross its boundary twice, which is the seed's rejected edge (v, u).
+# free points can cross its boundary twice, which is the report's rejected edge (v, u).
 name: fig1
 bounds: [[0.0, 1.0], [0.0, 1.0]]
 initial: [0.02, 0.02]
