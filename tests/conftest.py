@@ -30,5 +30,5 @@ def _close_figures():
 
 @pytest.fixture
 def fig1():
-    """The built-in reconstruction of [PPFM Fig. 1 (a f]resh RegionMap per test)."""
+    """The built-in reconstruction of [PPFM Fig. 1] (a fresh RegionMap per test)."""
     return scenarios.fig1()

@@ -1,4 +1,4 @@
-"""Drawing a RegionMap with matplotlib (the environment of [PPFM §3], as in [PPFM Fig. 1 a]nd Fig. 3)."""
+"""Drawing a RegionMap with matplotlib (the environment of [PPFM §3], as in [PPFM Fig. 1] and Fig. 3)."""
 
 from __future__ import annotations
 

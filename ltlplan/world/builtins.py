@@ -1,4 +1,4 @@
-"""Built-in scenarios, shipped as package data in ``ltlplan/data`` ([PPFM Fig. 1 a]nd Fig. 3).
+"""Built-in scenarios, shipped as package data in ``ltlplan/data`` ([PPFM Fig. 1] and Fig. 3).
 
 The report publishes no coordinates for its figures: the built-ins are reconstructions drawn after the
 figures' descriptions (see ``docs/scenarios.md``).
