@@ -8,7 +8,8 @@ value. The library names its own parameters (``samples``, ``cell``); the command
 options (``--samples``, ``--cell``). The command line turns an :class:`InputError` into that one line on
 stderr and exit status 2, without a traceback (docs/specification.md §10).
 
-Where an abstraction silently loses something the user wrote (a region that covers no grid cell, a start
+Where the floating point cannot certify a requested precision, the library reports the bound it did
+certify and warns with :class:`PrecisionWarning`. Where an abstraction silently loses something the user wrote (a region that covers no grid cell, a start
 inside an obstacle), the library warns with :class:`AbstractionWarning`; the command line prints each such
 warning as one line on stderr and lists it in its JSON output.
 
@@ -69,3 +70,7 @@ class JobTooLargeError(InputError):
 
 class AbstractionWarning(UserWarning):
     """The abstraction lost something the user wrote (a region with no cell, a start in an obstacle)."""
+
+
+class PrecisionWarning(UserWarning):
+    """A requested precision that floating point cannot certify; the bound actually achieved is reported."""
