@@ -9,9 +9,10 @@ options (``--samples``, ``--cell``). The command line turns an :class:`InputErro
 stderr and exit status 2, without a traceback (docs/specification.md §10).
 
 Where the floating point cannot certify a requested precision, the library reports the bound it did
-certify and warns with :class:`PrecisionWarning`. Where an abstraction silently loses something the user wrote (a region that covers no grid cell, a start
-inside an obstacle), the library warns with :class:`AbstractionWarning`; the command line prints each such
-warning as one line on stderr and lists it in its JSON output.
+certify and warns with :class:`PrecisionWarning`. Where an abstraction silently loses something the user
+wrote (a region that covers no grid cell, a start inside an obstacle), the library warns with
+:class:`AbstractionWarning`. The command line prints each warning as one line on stderr and lists it in
+its JSON output.
 
 Examples
 --------
