@@ -24,7 +24,7 @@ from mdp import storm_model  # the sibling benchmark: benchmarks/ is on sys.path
 
 from ltlplan.automata import parity_automaton
 from ltlplan.mdp.grid import GridMDP, grid_mdp_from_labels
-from ltlplan.mdp.product import build_product, solve_product, universal_memory
+from ltlplan.mdp.product import product_mdp, solve_product, universal_memory
 
 FORMULA = "G !obstacle & G F goal1 & G F goal2"
 STORM_PROPERTY = 'Pmax=? [ (G !"obstacle") & (G F "goal1") & (G F "goal2") ]'
@@ -62,8 +62,7 @@ def run(n: int, seed: int, with_storm: bool = True, epsilon: float = 1e-6) -> di
     t0 = time.perf_counter()
     automaton = parity_automaton(FORMULA, mdp.propositions)
     successors = automaton.successors_for(mdp.label_sets)
-    product = build_product(mdp.transitions, mdp.label_index, successors, automaton.initial,
-                            priority=automaton.priority, num_actions=mdp.num_actions)
+    product = product_mdp(mdp, automaton)
     product_s = time.perf_counter() - t0
     universal = universal_memory(successors, automaton.priority)
     solution = solve_product(product, universal=universal, epsilon=epsilon, seconds={"product": product_s})

@@ -6,6 +6,16 @@ grid), never BDDs, so each guard is evaluated once per label set and not once pe
 
 Reading convention ([spec §4]): the automaton reads the label of every visited state, the initial one
 included, so the product's initial states are ``(x0, q)`` for every ``q`` in ``δ(q_init, J(x0))``.
+
+Every public function takes the formula as text and checks it in one place (:func:`_parse`): not a
+string, empty, or not parseable by Spot is an :class:`~ltlplan.errors.InputError` with source
+``formula``, so every caller (``plan``, ``synthesize``, the exports) refuses bad formulas the same way.
+The automata come from ``spot.translate`` (Spot 2, docs/references.md); why each translation is the right
+one is said where it is made.
+
+The module is longer than 500 lines because it is the one place that may touch Spot, so every use of Spot
+(translations, guards, word acceptance, emptiness, syntax conversion) lives together here; over half of its
+lines are docstrings and their examples.
 """
 
 from __future__ import annotations
@@ -13,6 +23,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import spot
@@ -21,12 +32,16 @@ import spot
 import buddy  # Spot must be imported before buddy
 
 from ltlplan.errors import InputError
+from ltlplan.world.scenario import PROPOSITION_RE
 
-_PROPOSITION = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_PROPOSITION = PROPOSITION_RE
 
 
-def _parse(formula: str) -> spot.formula:
-    if not isinstance(formula, str) or not formula.strip():
+def _parse(formula: object) -> spot.formula:
+    """The one check of a formula's text: a non-empty string that Spot parses, else an InputError."""
+    if not isinstance(formula, str):
+        raise InputError(f"formula must be a string, got {type(formula).__name__}", source="formula")
+    if not formula.strip():
         raise InputError("the formula is empty", source="formula")
     try:
         return spot.formula(formula)
@@ -54,6 +69,20 @@ def formula_propositions(formula: str) -> tuple[str, ...]:
     Returns
     -------
     tuple of str
+
+    Raises
+    ------
+    InputError
+        When ``formula`` is not a string, is empty, or does not parse.
+
+    Examples
+    --------
+    >>> formula_propositions("G(!obstacle & F goal2 & F goal1)")
+    ('goal1', 'goal2', 'obstacle')
+    >>> formula_propositions(42)
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: formula: formula must be a string, got int
     """
     return tuple(sorted(str(p) for p in spot.atomic_prop_collect(_parse(formula))))
 
@@ -73,6 +102,15 @@ def parse_formula(formula: str, propositions: Sequence[str]) -> str:
     ------
     InputError
         On a syntax error, or a proposition the scenario does not have (naming it and listing the known).
+
+    Examples
+    --------
+    >>> parse_formula("  !obstacle U goal1 ", ["obstacle", "goal1", "free"])
+    '!obstacle U goal1'
+    >>> parse_formula("F goal9", ["goal1", "free"])
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: formula: unknown proposition 'goal9' in ...; the scenario has: free, goal1
     """
     parsed = _parse(formula)
     known = set(propositions)
@@ -96,7 +134,7 @@ def _checked(formula: str, propositions: Sequence[str] | None) -> str:
     return parse_formula(formula, propositions) if propositions is not None else str(_parse(formula))
 
 
-def _label_cubes(aut: spot.twa_graph, label_sets: Sequence[frozenset[str]]) -> list:
+def _label_cubes(aut: spot.twa_graph, label_sets: Sequence[frozenset[str]]) -> list[Any]:
     """BDD minterm over the automaton's propositions for each label set."""
     bdict = aut.get_dict()
     variables = [(str(ap), buddy.bdd_ithvar(bdict.varnum(ap))) for ap in aut.ap()]
@@ -109,7 +147,7 @@ def _label_cubes(aut: spot.twa_graph, label_sets: Sequence[frozenset[str]]) -> l
     return cubes
 
 
-def _edge_table(aut: spot.twa_graph) -> tuple[np.ndarray, np.ndarray, list]:
+def _edge_table(aut: spot.twa_graph) -> tuple[np.ndarray, np.ndarray, list[Any]]:
     src, dst, conds = [], [], []
     for s in range(aut.num_states()):
         for edge in aut.out(s):
@@ -119,7 +157,7 @@ def _edge_table(aut: spot.twa_graph) -> tuple[np.ndarray, np.ndarray, list]:
     return np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64), conds
 
 
-def _enabled(conds: list, cubes: list) -> np.ndarray:
+def _enabled(conds: list[Any], cubes: list[Any]) -> np.ndarray:
     """(L, M) bool: edge m's guard holds under label set l."""
     enabled = np.zeros((len(cubes), len(conds)), dtype=bool)
     for li, cube in enumerate(cubes):
@@ -146,6 +184,12 @@ class BuchiAutomaton:
         (M,) int: the automaton's edges; their guards stay inside this object.
     hoa
         The automaton in HOA format.
+
+    Examples
+    --------
+    >>> aut = buchi_automaton("G F a")
+    >>> aut.num_states, aut.initial, aut.accepting.tolist(), aut.propositions
+    (2, 0, [True, False], ('a',))
     """
 
     formula: str
@@ -156,10 +200,30 @@ class BuchiAutomaton:
     edge_src: np.ndarray
     edge_dst: np.ndarray
     hoa: str
-    _aut: object = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
+    _aut: Any = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
 
     def transitions_for(self, label_sets: Sequence[frozenset[str]]) -> np.ndarray:
-        """Return the (L, Q, Q) bool table ``[l, q, q2]``: q → q2 is enabled reading label set l."""
+        """Return the (L, Q, Q) bool table ``[l, q, q2]``: q → q2 is enabled reading label set l.
+
+        Parameters
+        ----------
+        label_sets
+            The distinct label sets of the abstraction; propositions the formula does not mention are
+            ignored, ones it mentions but a set lacks are false.
+
+        Returns
+        -------
+        numpy.ndarray
+            (L, Q, Q) bool.
+
+        Examples
+        --------
+        Reading ``a`` leads to the accepting state 0, reading nothing to state 1:
+
+        >>> aut = buchi_automaton("G F a")
+        >>> aut.transitions_for([frozenset(), frozenset({"a"})]).astype(int).tolist()
+        [[[0, 1], [0, 1]], [[1, 0], [1, 0]]]
+        """
         _, _, conds = _edge_table(self._aut)
         enabled = _enabled(conds, _label_cubes(self._aut, label_sets))
         table = np.zeros((len(label_sets), self.num_states, self.num_states), dtype=bool)
@@ -168,8 +232,14 @@ class BuchiAutomaton:
         return table
 
     def to_dot(self) -> str:
-        """Graphviz text of the automaton, as Spot draws it."""
-        return self._aut.to_str("dot")
+        """Graphviz text of the automaton, as Spot draws it.
+
+        Examples
+        --------
+        >>> buchi_automaton("F a").to_dot().startswith("digraph")
+        True
+        """
+        return str(self._aut.to_str("dot"))
 
 
 def buchi_automaton(formula: str, propositions: Sequence[str] | None = None) -> BuchiAutomaton:
@@ -188,6 +258,12 @@ def buchi_automaton(formula: str, propositions: Sequence[str] | None = None) -> 
     Returns
     -------
     BuchiAutomaton
+
+    Examples
+    --------
+    >>> aut = buchi_automaton("G(!obstacle & F goal1)", ["obstacle", "goal1", "free"])
+    >>> aut.num_states, int(aut.accepting.sum())
+    (2, 1)
     """
     text = _checked(formula, propositions)
     aut = spot.translate(spot.formula(text), "Buchi", "state-based")
@@ -221,6 +297,12 @@ class ParityAutomaton:
         As for :class:`BuchiAutomaton`.
     priority
         (Q,) int: the priority (colour) of each state.
+
+    Examples
+    --------
+    >>> aut = parity_automaton("F G a")
+    >>> aut.num_states, aut.initial, aut.priority.tolist()
+    (2, 1, [2, 1])
     """
 
     formula: str
@@ -229,10 +311,29 @@ class ParityAutomaton:
     initial: int
     priority: np.ndarray
     hoa: str
-    _aut: object = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
+    _aut: Any = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
 
     def successors_for(self, label_sets: Sequence[frozenset[str]]) -> np.ndarray:
-        """Return the (L, Q) int table: the unique successor of q reading label set l."""
+        """Return the (L, Q) int table: the unique successor of q reading label set l.
+
+        Parameters
+        ----------
+        label_sets
+            As for :meth:`BuchiAutomaton.transitions_for`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (L, Q) int; every entry is a state (the automaton is complete and deterministic).
+
+        Examples
+        --------
+        Reading ``a`` leads to state 0 (priority 2, even), anything else to state 1 (priority 1):
+
+        >>> aut = parity_automaton("F G a")
+        >>> aut.successors_for([frozenset(), frozenset({"a"})]).tolist()
+        [[1, 1], [0, 0]]
+        """
         src, dst, conds = _edge_table(self._aut)
         enabled = _enabled(conds, _label_cubes(self._aut, label_sets))
         table = np.full((len(label_sets), self.num_states), -1, dtype=np.int64)
@@ -243,8 +344,14 @@ class ParityAutomaton:
         return table
 
     def to_dot(self) -> str:
-        """Graphviz text of the automaton, as Spot draws it."""
-        return self._aut.to_str("dot")
+        """Graphviz text of the automaton, as Spot draws it.
+
+        Examples
+        --------
+        >>> buchi_automaton("F a").to_dot().startswith("digraph")
+        True
+        """
+        return str(self._aut.to_str("dot"))
 
 
 def parity_automaton(formula: str, propositions: Sequence[str] | None = None) -> ParityAutomaton:
@@ -263,6 +370,12 @@ def parity_automaton(formula: str, propositions: Sequence[str] | None = None) ->
     Returns
     -------
     ParityAutomaton
+
+    Examples
+    --------
+    >>> aut = parity_automaton("G F a & G F b")
+    >>> aut.num_states, aut.priority.tolist()
+    (5, [0, 0, 1, 1, 1])
     """
     text = _checked(formula, propositions)
     aut = spot.translate(
@@ -287,10 +400,10 @@ def parity_automaton(formula: str, propositions: Sequence[str] | None = None) ->
 
 
 def _letter(labels: Iterable[str], propositions: Sequence[str]) -> str:
-    labels = set(labels)
+    present = set(labels)
     if not propositions:
         return "1"
-    return " & ".join(p if p in labels else f"!{p}" for p in propositions)
+    return " & ".join(p if p in present else f"!{p}" for p in propositions)
 
 
 def accepts_lasso(
@@ -311,6 +424,19 @@ def accepts_lasso(
     Returns
     -------
     bool
+
+    Raises
+    ------
+    ValueError
+        When ``cycle_labels`` is empty.
+
+    Examples
+    --------
+    >>> free, goal = frozenset({"free"}), frozenset({"goal1"})
+    >>> accepts_lasso("G F goal1", [free], [goal, free])
+    True
+    >>> accepts_lasso("G F goal1", [goal], [free])
+    False
     """
     if not cycle_labels:
         raise ValueError("the cycle of a lasso is never empty")
@@ -321,6 +447,64 @@ def accepts_lasso(
     text = ("; ".join(letters) + "; " if letters else "") + f"cycle{{{cycle}}}"
     word = spot.parse_word(text)
     return bool(spot.translate(parsed).intersects(word.as_automaton()))
+
+
+def language_is_empty(
+    formula: str,
+    propositions: Sequence[str] | None = None,
+    label_sets: Sequence[frozenset[str]] | None = None,
+    initial_labels: frozenset[str] | None = None,
+) -> bool:
+    """Return whether no infinite word satisfies ``formula`` (over the letters ``label_sets``, if given).
+
+    A cheap necessary condition for planning: when it is True, no roadmap of any size and no policy can
+    satisfy the formula, so an anytime planner can stop at once. With ``label_sets`` (the label sets that
+    occur on the map, [spec §1]: every point has exactly one) the words are restricted to those letters:
+    ``F(goal1 & goal2)`` is satisfiable, but not on a map where no region carries both labels. With
+    ``initial_labels`` (J(x0)) the first letter is that one, since the automaton reads x0's label first
+    ([spec §4]). False does not promise a plan; the geometry may still forbid every satisfying word.
+
+    Correctness: a word over the letters ``label_sets`` that starts with ``initial_labels`` satisfies
+    ``formula`` iff it satisfies ``formula & l_0 & G(l_1 | … | l_k)``, with ``l_i`` the full minterm of each
+    label set over the formula's propositions (propositions the formula does not mention cannot change its
+    truth) and ``l_0`` that of ``initial_labels``. Spot translates that formula to a Büchi automaton and
+    decides emptiness exactly (``twa.is_empty``).
+
+    Parameters
+    ----------
+    formula
+        LTL in Spot's syntax.
+    propositions
+        When given, the scenario's propositions: the formula is checked against them (:func:`parse_formula`).
+    label_sets
+        When given, the only letters a word may use.
+    initial_labels
+        When given, the first letter of every word.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> language_is_empty("G a & F !a"), language_is_empty("G F a")
+    (True, False)
+    >>> language_is_empty("F(goal1 & goal2)", label_sets=[frozenset({"goal1"}), frozenset({"goal2"})])
+    True
+    >>> language_is_empty("!obstacle U goal1", initial_labels=frozenset({"obstacle"}))
+    True
+    """
+    parsed = spot.formula(_checked(formula, propositions))
+    props = sorted(str(p) for p in spot.atomic_prop_collect(parsed))
+    parts = [parsed]
+    if label_sets is not None:
+        letters = sorted({_letter(labels, props) for labels in label_sets})
+        if not letters:
+            return True
+        parts.append(spot.formula(f"G({' | '.join(f'({letter})' for letter in letters)})"))
+    if initial_labels is not None:
+        parts.append(spot.formula(_letter(initial_labels, props)))
+    return bool(spot.translate(spot.formula.And(parts)).is_empty())
 
 
 def reach_avoid_parts(formula: str) -> tuple[str, str] | None:
@@ -338,6 +522,15 @@ def reach_avoid_parts(formula: str) -> tuple[str, str] | None:
     -------
     tuple of str or None
         ``(phi1, phi2)`` in Spot's syntax (``"1"`` for ``F``), or None for any other formula.
+
+    Examples
+    --------
+    >>> reach_avoid_parts("!obstacle U goal1")
+    ('!obstacle', 'goal1')
+    >>> reach_avoid_parts("F(goal1 | goal2)")
+    ('1', 'goal1 | goal2')
+    >>> reach_avoid_parts("G F goal1") is None
+    True
     """
     f = _parse(formula)
     if f.kind() == spot.op_U and f[0].is_boolean() and f[1].is_boolean():
@@ -384,6 +577,16 @@ def evaluate(propositional_formula: str, label_sets: Sequence[frozenset[str]]) -
     -------
     numpy.ndarray
         (L,) bool.
+
+    Raises
+    ------
+    ValueError
+        When the formula has a temporal operator.
+
+    Examples
+    --------
+    >>> evaluate("goal1 & !obstacle", [frozenset({"goal1"}), frozenset({"obstacle"})]).tolist()
+    [True, False]
     """
     f = _parse(propositional_formula)
     if not f.is_boolean():
@@ -395,9 +598,26 @@ def to_smv_formula(formula: str) -> str:
     """Return ``formula`` in NuSMV's LTL syntax (for the report's NuSMV workflow, [PPFM §4.3]).
 
     NuSMV has ``X F G U V`` (V is release) but no ``W`` or ``M``; those are rewritten first.
+
+    Parameters
+    ----------
+    formula
+        LTL in Spot's syntax.
+
+    Returns
+    -------
+    str
+        The same formula in NuSMV's syntax (``TRUE``/``FALSE``, ``V`` for release).
+
+    Examples
+    --------
+    >>> to_smv_formula("G(!obstacle & F goal1)")
+    'G (!obstacle & F goal1)'
+    >>> to_smv_formula("a W b")
+    'b V (a | b)'
     """
     f = spot.unabbreviate(_parse(formula), "WMei^")
-    text = f.to_str("spin")  # ! && || -> <-> U V [] <> X, fully parenthesised
+    text = str(f.to_str("spin"))  # ! && || -> <-> U V [] <> X, fully parenthesised
     for old, new in {"[]": "G ", "<>": "F ", "&&": "&", "||": "|"}.items():
         text = text.replace(old, new)
     return re.sub(r"\b(true|false)\b", lambda m: m.group(1).upper(), text)

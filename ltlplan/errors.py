@@ -27,6 +27,9 @@ samples: a roadmap of about 2.1e+09 edges needs about 40.0 GB, more than the 20.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Mapping
+
 
 class InputError(ValueError):
     """Bad user input: a scenario, formula or parameter that ltlplan refuses ([spec §1, §4, §5, §10]).
@@ -43,6 +46,20 @@ class InputError(ValueError):
         self.source = source
         self.detail = message
         super().__init__(f"{source}: {message}" if source else message)
+
+    def renamed(self, names: Mapping[str, str]) -> str:
+        """Return the message with its source shown under the caller's name for it.
+
+        The command line passes its table from parameter names to options, so that ``samples: ...``
+        reads ``--samples: ...``; a source not in the table (a file name) is kept.
+
+        Examples
+        --------
+        >>> InputError("must be positive, got -1", source="samples").renamed({"samples": "--samples"})
+        '--samples: must be positive, got -1'
+        """
+        source = names.get(self.source, self.source) if self.source else None
+        return f"{source}: {self.detail}" if source else self.detail
 
 
 class JobTooLargeError(InputError):
@@ -62,11 +79,45 @@ class JobTooLargeError(InputError):
 
     def __init__(self, what: str, *, needed: float, available: float, parameter: str,
                  advice: str | None = None) -> None:
+        self.what = what
         self.needed = float(needed)
         self.available = float(available)
         self.parameter = parameter
-        super().__init__(f"{what} needs about {needed / 1e9:.1f} GB, more than the {available / 1e9:.1f} GB "
-                         f"available; {advice or 'lower ' + parameter}", source=parameter)
+        self.advice = advice
+        super().__init__(self._text(advice or f"lower {parameter}"), source=parameter)
+
+    def _text(self, advice: str) -> str:
+        return (f"{self.what} needs about {_size(self.needed)}, more than the {_size(self.available)} "
+                f"available; {advice}")
+
+    def renamed(self, names: Mapping[str, str]) -> str:
+        """Return the message naming ``names[parameter]``, also inside the advice (whole words only).
+
+        Examples
+        --------
+        >>> e = JobTooLargeError("a grid of 1e+10 cells", needed=8e11, available=1e10, parameter="cell",
+        ...                      advice="raise cell, or lower runs")
+        >>> print(e.renamed({"cell": "--cell", "runs": "--simulate"}))
+        --cell: a grid of 1e+10 cells needs about 800.0 GB, more than the 10.0 GB available;
+        raise --cell, or lower --simulate
+        """
+        name = names.get(self.parameter, self.parameter)
+        if self.advice is None:
+            advice = f"lower {name}"
+        elif names:
+            words = "|".join(re.escape(k) for k in sorted(names, key=len, reverse=True))
+            advice = re.sub(rf"(?<![\w-])({words})(?![\w-])", lambda m: names[m.group(1)], self.advice)
+        else:
+            advice = self.advice
+        return f"{name}: {self._text(advice)}"
+
+
+def _size(nbytes: float) -> str:
+    """Bytes in GB, or in MB / kB below 0.1 GB, where GB would print as 0.0 (a small test limit)."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6)):
+        if nbytes >= 0.1 * scale:
+            return f"{nbytes / scale:.1f} {unit}"
+    return f"{nbytes / 1e3:.1f} kB"
 
 
 class AbstractionWarning(UserWarning):

@@ -4,14 +4,15 @@ Each abstraction estimates its own size before heavy work (the roadmap its edges
 the grid MDP its transitions, a simulation its steps) and calls :func:`check_memory` with the bytes that
 estimate implies. The check compares with the memory the operating system reports as available now
 (``MemAvailable`` on Linux), or with ``LTLPLAN_MEMORY_LIMIT`` (bytes, with an optional ``K``/``M``/``G``
-suffix) when set, which is how tests and shared machines impose a smaller limit.
+suffix) when set, which is how tests and shared machines impose a smaller limit; a value that cannot be
+read is refused as an :class:`~ltlplan.errors.InputError`.
 """
 
 from __future__ import annotations
 
 import os
 
-from ltlplan.errors import JobTooLargeError
+from ltlplan.errors import InputError, JobTooLargeError
 
 _SUFFIX = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
 
@@ -36,8 +37,11 @@ def available_memory() -> float:
     limit = os.environ.get("LTLPLAN_MEMORY_LIMIT")
     if limit:
         parsed = _parse_bytes(limit)
-        if parsed is not None and parsed > 0:
-            return parsed
+        # A limit that cannot be read is refused, not ignored: ignoring it would run the job unguarded.
+        if parsed is None or not 0 < parsed < float("inf"):
+            raise InputError(f"cannot read {limit!r} as a number of bytes > 0 (e.g. 500M, 2G)",
+                             source="LTLPLAN_MEMORY_LIMIT")
+        return parsed
     try:
         with open("/proc/meminfo") as f:
             for line in f:

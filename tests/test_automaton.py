@@ -6,6 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import spot
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -15,6 +16,7 @@ from ltlplan.automata import (
     buchi_automaton,
     evaluate,
     formula_propositions,
+    language_is_empty,
     parity_automaton,
     parse_formula,
     reach_avoid_parts,
@@ -63,6 +65,25 @@ def test_parse_formula_refuses_bad_input(formula, fragment):
     assert fragment in message
     if "unknown" in fragment:
         assert "the scenario has: a, b, c" in message
+
+
+@pytest.mark.parametrize("formula", [123, None, 1.5, b"G a", ["G a"]])
+def test_a_formula_that_is_not_a_string_is_refused_by_type(formula):
+    """Every entry point shares one check, which names the type (not "the formula is empty")."""
+    for call in (lambda: parse_formula(formula, PROPS), lambda: buchi_automaton(formula),
+                 lambda: parity_automaton(formula), lambda: formula_propositions(formula),
+                 lambda: language_is_empty(formula)):
+        with pytest.raises(InputError, match=f"formula must be a string, got {type(formula).__name__}"):
+            call()
+
+
+def test_plan_and_synthesize_refuse_a_formula_that_is_not_a_string():
+    import ltlplan as lp
+
+    with pytest.raises(InputError, match="formula must be a string, got int"):
+        lp.plan("fig1", 123, samples=10, radius=0.2, seed=0)
+    with pytest.raises(InputError, match="formula must be a string, got NoneType"):
+        lp.synthesize(lp.grid_mdp(lp.scenarios.fig3(), cell=0.1), None)
 
 
 def test_buchi_is_state_based_and_matches_spot():
@@ -180,3 +201,85 @@ def test_to_smv_formula_uses_nusmv_operators():
 
 def test_formula_propositions():
     assert formula_propositions("G(b -> F a) & c U a") == ("a", "b", "c")
+
+
+# --------------------------------------------------------------------------------------------------------
+# language_is_empty against an independent emptiness check
+# --------------------------------------------------------------------------------------------------------
+
+def _formulas():
+    atoms = st.sampled_from(["a", "b", "c", "true", "false"])
+    return st.recursive(
+        atoms,
+        lambda sub: st.one_of(
+            st.tuples(st.sampled_from(["!", "X ", "F ", "G "]), sub).map(lambda t: f"{t[0]}({t[1]})"),
+            st.tuples(sub, st.sampled_from(["&", "|", "->", "U", "R", "W", "M"]), sub)
+            .map(lambda t: f"({t[0]}) {t[1]} ({t[2]})"),
+        ),
+        max_leaves=6,
+    )
+
+
+def _empty_by_graph_search(formula, letters, first=None):
+    """Emptiness decided on our Büchi table: no accepting state that is reachable and lies on a cycle.
+
+    The automaton moves on the union of the guards of the allowed letters (after reading ``first``, if
+    given); the language is non-empty iff some reachable accepting state reaches itself again (a lasso),
+    found with scipy's strongly connected components, not with Spot's emptiness check.
+    """
+    aut = buchi_automaton(formula)
+    if aut.num_states == 0 or not letters:
+        return True
+    graph = aut.transitions_for(letters).any(axis=0)
+    starts = [aut.initial] if first is None else np.flatnonzero(aut.transitions_for([first])[0, aut.initial])
+    reach = set()
+    for start in starts:
+        reach |= set(sp.csgraph.breadth_first_order(sp.csr_matrix(graph), start, return_predecessors=False))
+    _, component = sp.csgraph.connected_components(sp.csr_matrix(graph), directed=True, connection="strong")
+    for q in reach:
+        if aut.accepting[q]:
+            members = np.flatnonzero(component == component[q])
+            if len(members) > 1 or graph[q, q]:
+                return False
+    return True
+
+
+@pytest.mark.parametrize(
+    ("formula", "letters", "empty"),
+    [
+        ("false", None, True),
+        ("a & !a", None, True),
+        ("G a & F !a", None, True),
+        ("G F a & F G !a", None, True),
+        ("X false", None, True),
+        ("true", None, False),
+        ("G F a & G F !a", None, False),
+        ("F(a & b)", [frozenset("a"), frozenset("b")], True),
+        ("F(a & b)", [frozenset("a"), frozenset("ab")], False),
+        ("G F a", [frozenset("b"), frozenset("c")], True),
+        ("G !a", [frozenset("a")], True),
+        ("true", [], True),
+    ],
+)
+def test_language_is_empty_examples(formula, letters, empty):
+    assert language_is_empty(formula, PROPS, letters) is empty
+    assert _empty_by_graph_search(formula, ALL_LABEL_SETS if letters is None else letters) is empty
+
+
+@settings(max_examples=80, deadline=None)
+@given(formula=_formulas(), letters=st.one_of(st.none(), st.lists(label_set, max_size=4, unique=True)))
+def test_language_is_empty_equals_graph_search_on_the_buchi_table(formula, letters):
+    expected = _empty_by_graph_search(formula, ALL_LABEL_SETS if letters is None else letters)
+    assert language_is_empty(formula, PROPS, letters) is expected
+    if letters is None:  # and Spot's own emptiness check of its own translation
+        assert expected is spot.translate(formula).is_empty()
+
+
+@settings(max_examples=60, deadline=None)
+@given(formula=_formulas(), letters=st.lists(label_set, min_size=1, max_size=4, unique=True),
+       data=st.data())
+def test_language_is_empty_with_a_fixed_first_letter(formula, letters, data):
+    """The first letter is x0's label: the automaton reads it before any move ([spec §4])."""
+    first = data.draw(st.sampled_from(letters))
+    expected = _empty_by_graph_search(formula, letters, first)
+    assert language_is_empty(formula, PROPS, letters, initial_labels=first) is expected

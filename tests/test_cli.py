@@ -148,3 +148,47 @@ def test_plan_until_found_reports_and_stops_at_budget(capsys):
     assert main(["plan", "fig1", "--formula", FIG1_FORMULA, "--sampler", "guided", "--until-found",
                  "--max-samples", "3000"]) == 0
     assert "a plan exists after" in capsys.readouterr().out
+
+
+def test_plan_waypoints_follow_the_plan(tmp_path):
+    import math
+
+    import yaml
+
+    out, plan_json = tmp_path / "w.yaml", tmp_path / "p.json"
+    assert main(["plan", "fig1", "--formula", "G !obstacle & G F goal1", "--waypoints", str(out),
+                 "--json", str(plan_json)]) == 0
+    doc = yaml.safe_load(out.read_text())
+    data = json.loads(plan_json.read_text())
+    walk = data["prefix"] + data["cycle"] + data["cycle"][:1]  # the prefix, one pass, back to its start
+    assert doc["frame_id"] == "map" and len(doc["poses"]) == len(walk)
+    for k, pose in enumerate(doc["poses"]):
+        position, q = pose["pose"]["position"], pose["pose"]["orientation"]
+        assert [position["x"], position["y"]] == pytest.approx(walk[k])
+        if k + 1 < len(walk) and walk[k + 1] != walk[k]:
+            yaw = math.atan2(walk[k + 1][1] - walk[k][1], walk[k + 1][0] - walk[k][0])
+            assert 2 * math.atan2(q["z"], q["w"]) == pytest.approx(yaw, abs=1e-9)
+
+
+def test_plan_waypoints_without_a_plan_write_nothing(tmp_path):
+    status = main(["plan", "fig1", "--formula", "F goal1 & G !goal1", "--samples", "30",
+                   "--waypoints", str(tmp_path / "w.yaml"), "--json", str(tmp_path / "p.json")])
+    assert status == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plan_waypoints_need_a_planar_scenario(tmp_path, capsys):
+    scenario = tmp_path / "cube.yaml"
+    scenario.write_text("bounds: [[0, 1], [0, 1], [0, 1]]\ninitial: [0.1, 0.1, 0.1]\nregions:\n"
+                        "  - name: G\n    labels: [goal1]\n    box: [[0.6, 0.9], [0.6, 0.9], [0.6, 0.9]]\n")
+    assert main(["plan", str(scenario), "--formula", "F goal1", "--waypoints", str(tmp_path / "w.yaml")]) == 2
+    assert "--waypoints" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cube.yaml"]
+
+
+def test_plan_until_found_result_is_in_the_json(tmp_path):
+    out = tmp_path / "p.json"
+    assert main(["plan", "fig1", "--formula", "F goal1 & G !goal1", "--until-found", "--max-samples", "120",
+                 "--json", str(out)]) == 1
+    anytime = json.loads(out.read_text())["stats"]["until_found"]
+    assert anytime["max_samples"] == 120 and anytime["samples_needed"] is None

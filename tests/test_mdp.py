@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -167,7 +168,7 @@ def test_polygon_with_hole_against_reference():
 @st.composite
 def random_boxes(draw):
     """Disjoint boxes with coordinates on a 0.05 grid (half of them off the 0.1 cell lines)."""
-    boxes = []
+    boxes: list[tuple[float, float, float, float]] = []
     for _ in range(draw(st.integers(1, 6))):
         x0, y0 = draw(st.integers(0, 18)), draw(st.integers(0, 18))
         x1, y1 = x0 + draw(st.integers(1, 6)), y0 + draw(st.integers(1, 6))
@@ -181,6 +182,7 @@ def random_boxes(draw):
             for k, (b, lab) in enumerate(zip(boxes, labels, strict=True))]
 
 
+@pytest.mark.filterwarnings("ignore::ltlplan.errors.AbstractionWarning")
 @settings(max_examples=25, deadline=None)
 @given(regions=random_boxes(), cell=st.sampled_from([0.1, 0.05, 0.25, (0.2, 0.1)]))
 def test_labels_equal_cell_by_cell_reference(regions, cell):
@@ -232,22 +234,22 @@ def test_transitions_equal_reference(nx, ny, p_i, frac):
 
 
 @pytest.mark.parametrize("kwargs, source, match", [
-    ({"cell": 0.3}, "--cell", "does not divide"),
-    ({"cell": (0.1, 0.3)}, "--cell", "along y"),
-    ({"cell": 0.0}, "--cell", "positive"),
-    ({"cell": -0.1}, "--cell", "positive"),
-    ({"cell": float("nan")}, "--cell", "positive"),
-    ({"cell": float("inf")}, "--cell", "positive"),
-    ({"cell": (0.1, 0.1, 0.1)}, "--cell", "one cell size"),
-    ({"cell": "0.1"}, "--cell", "number"),
-    ({"cell": 2.0}, "--cell", "does not divide"),
-    ({"p_intended": 1.2}, "--p-intended", "outside"),
-    ({"p_intended": -0.1}, "--p-intended", "outside"),
-    ({"p_intended": float("nan")}, "--p-intended", "outside"),
-    ({"p_side": -0.01}, "--p-side", "outside"),
-    ({"p_side": 1.5}, "--p-side", "outside"),
-    ({"p_intended": 0.8, "p_side": 0.2}, "--p-side", "exceeds 1"),
-    ({"p_intended": 0.8, "p_side": 0.1 + 1e-11}, "--p-side", "exceeds 1"),
+    ({"cell": 0.3}, "cell", "does not divide"),
+    ({"cell": (0.1, 0.3)}, "cell", "along y"),
+    ({"cell": 0.0}, "cell", "positive"),
+    ({"cell": -0.1}, "cell", "positive"),
+    ({"cell": float("nan")}, "cell", "positive"),
+    ({"cell": float("inf")}, "cell", "positive"),
+    ({"cell": (0.1, 0.1, 0.1)}, "cell", "one cell size"),
+    ({"cell": "0.1"}, "cell", "number"),
+    ({"cell": 2.0}, "cell", "does not divide"),
+    ({"p_intended": 1.2}, "p_intended", "outside"),
+    ({"p_intended": -0.1}, "p_intended", "outside"),
+    ({"p_intended": float("nan")}, "p_intended", "outside"),
+    ({"p_side": -0.01}, "p_side", "outside"),
+    ({"p_side": 1.5}, "p_side", "outside"),
+    ({"p_intended": 0.8, "p_side": 0.2}, "p_side", "exceeds 1"),
+    ({"p_intended": 0.8, "p_side": 0.1 + 1e-11}, "p_side", "exceeds 1"),
 ])
 def test_bad_input_is_refused(kwargs, source, match):
     with pytest.raises(InputError, match=match) as info:
@@ -351,3 +353,193 @@ def test_grid_mdp_values_match_from_labels():
     assert (again.transitions != mdp.transitions).nnz == 0
     assert [again.label_sets[k] for k in again.label_index] == [mdp.label_sets[k] for k in mdp.label_index]
     assert math.isclose(again.cell_size[0], 0.2)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Hardening ([spec §10]): size estimates, lost regions, reserved labels, atomic exports
+
+
+def reference_labelling_regions(region_map, shape, cell_size, over=("obstacle",)) -> set[int]:
+    """Regions that give their labels to some cell, by [spec §5]'s rule with scalar shapely calls."""
+    nx, ny = shape
+    hx, hy = cell_size
+    lo = region_map.bounds[:, 0]
+    given = set()
+    for i in range(nx):
+        for j in range(ny):
+            cell = shapely.box(lo[0] + i * hx, lo[1] + j * hy, lo[0] + (i + 1) * hx, lo[1] + (j + 1) * hy)
+            meets_over, inside = False, None
+            for k, region in enumerate(region_map.regions):
+                a = cell.intersection(region.geometry).area
+                if region.labels & set(over):
+                    if a > 1e-9 * cell.area:
+                        given.add(k)
+                        meets_over = True
+                elif a >= (1 - 1e-9) * cell.area:
+                    inside = k
+            if inside is not None and not meets_over:
+                given.add(inside)
+    return given
+
+
+@settings(max_examples=20, deadline=None)
+@given(regions=random_boxes(), cell=st.sampled_from([0.1, 0.25, (0.2, 0.1), 0.5]))
+def test_exactly_the_regions_that_label_no_cell_are_warned(regions, cell):
+    import warnings
+
+    from ltlplan.errors import AbstractionWarning
+
+    region_map = scenario(regions, initial=(0.99, 0.99))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mdp = grid_mdp(region_map, cell=cell)
+    found = [re.search(r"regions\[(\d+)\]", str(w.message)) for w in caught
+             if issubclass(w.category, AbstractionWarning)]
+    warned = {int(m.group(1)) for m in found if m is not None}
+    expected = set(range(len(regions))) - reference_labelling_regions(region_map, mdp.shape, mdp.cell_size)
+    assert warned == expected
+
+
+def test_goal_smaller_than_a_cell_warns_and_names_the_label():
+    from ltlplan import scenarios
+    from ltlplan.errors import AbstractionWarning
+
+    with pytest.warns(AbstractionWarning, match=r"regions\[6\] \(R7\).*no cell has goal1 any more"):
+        mdp = grid_mdp(scenarios.fig3(), cell=0.25)
+    assert not mdp.has_label("goal1").any()
+
+
+def test_start_in_an_obstacle_cell_warns():
+    import warnings
+
+    from ltlplan.errors import AbstractionWarning
+
+    regions = [{"name": "O", "labels": ["obstacle"], "box": [[0.0, 0.12], [0.0, 0.12]]}]
+    with pytest.warns(AbstractionWarning, match=r"x0 = \(0.05, 0.05\) lies in cell \(0, 0\).*obstacle"):
+        grid_mdp(scenario(regions), cell=0.1)
+    # The next cell along x meets the obstacle too; a start there warns, a start beyond it does not.
+    with pytest.warns(AbstractionWarning, match=r"cell \(1, 0\)"):
+        grid_mdp(scenario(regions, initial=(0.15, 0.05)), cell=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        grid_mdp(scenario(regions, initial=(0.25, 0.05)), cell=0.1)
+
+
+@pytest.mark.parametrize("cell", [0.0001, 1e-300, (1e-200, 0.1)])
+def test_grid_too_large_for_memory_is_refused_before_building(cell):
+    from ltlplan import scenarios
+    from ltlplan.errors import JobTooLargeError
+
+    with pytest.raises(JobTooLargeError, match="cell: a grid (of about|with more cells)") as info:
+        grid_mdp(scenarios.fig3(), cell=cell)
+    assert info.value.source == "cell" and info.value.needed > info.value.available
+
+
+def test_grid_size_estimate_follows_the_memory_limit(monkeypatch):
+    """The estimate is cells x 4 actions x outcomes x BYTES_PER_TRANSITION (+ per-cell labels): a limit just
+    above it for a 100 x 100 grid admits that grid, a limit just below refuses it; both constructors."""
+    from ltlplan.errors import JobTooLargeError
+    from ltlplan.mdp.reachability import BYTES_PER_TRANSITION
+
+    needed = 1e4 * 4 * 3 * BYTES_PER_TRANSITION + 1e4 * 64
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", str(int(needed * 1.01)))
+    assert grid_mdp(scenario([]), cell=0.01).shape == (100, 100)
+    grid_mdp_from_labels(np.zeros((100, 100), dtype=int), [frozenset({"free"})])
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", str(int(needed * 0.99)))
+    with pytest.raises(JobTooLargeError, match="1e\\+04 cells"):
+        grid_mdp(scenario([]), cell=0.01)
+    with pytest.raises(JobTooLargeError):
+        grid_mdp_from_labels(np.zeros((100, 100), dtype=int), [frozenset({"free"})])
+    # Without slips there is one outcome per action: the same grid needs a third of that.
+    grid_mdp(scenario([]), cell=0.01, p_intended=1.0, p_side=0.0)
+
+
+def _reserved_map():
+    regions = [{"name": "A", "labels": ["init"], "box": [[0.0, 0.4], [0.6, 1.0]]},
+               {"name": "B", "labels": ["deadlock", "goal1"], "box": [[0.6, 1.0], [0.6, 1.0]]},
+               {"name": "C", "labels": ["init_label"], "box": [[0.6, 1.0], [0.0, 0.4]]}]
+    return grid_mdp(scenario(regions), cell=0.2)
+
+
+def test_reserved_labels_round_trip_through_storm(tmp_path):
+    stormpy = pytest.importorskip("stormpy")
+    from ltlplan.errors import AbstractionWarning
+    from ltlplan.mdp.export import exported_labels
+
+    mdp = _reserved_map()
+    names = exported_labels(mdp.propositions)
+    assert names["init"] == "init_label_" and names["deadlock"] == "deadlock_label"
+    assert names["init_label"] == "init_label" and len(set(names.values())) == len(names)
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        paths = mdp.to_storm_explicit(tmp_path / "m")
+    assert sorted(str(w.message) for w in caught if w.category is AbstractionWarning) == [
+        "proposition 'deadlock' is a reserved label in PRISM and Storm; exported as 'deadlock_label'",
+        "proposition 'init' is a reserved label in PRISM and Storm; exported as 'init_label_'"]
+    model = stormpy.build_model_from_explicit(paths["tra"], paths["lab"])
+    assert list(model.initial_states) == [mdp.initial]
+    assert list(model.labeling.get_states("init")) == [mdp.initial]
+    for prop in mdp.propositions:
+        states = sorted(model.labeling.get_states(names[prop]))
+        assert states == np.flatnonzero(mdp.has_label(prop)).tolist(), prop
+    assert mdp.has_label("init").any() and mdp.has_label("deadlock").any()
+    # The PRISM dialect uses the same names: its header declares each once, after PRISM's own two.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AbstractionWarning)
+        prism = mdp.to_prism_explicit(tmp_path / "p")
+    header = re.findall(r'(\d+)="([^"]+)"', Path(prism["lab"]).read_text().splitlines()[0])
+    assert [n for _, n in header] == ["init", "deadlock", *(names[p] for p in mdp.propositions)]
+
+
+def test_exports_are_all_or_nothing(tmp_path, monkeypatch):
+    import ltlplan.mdp.export as export
+
+    mdp = _fig_like()
+    first = mdp.to_prism_explicit(tmp_path / "m")
+    before = {k: Path(p).read_text() for k, p in first.items()}
+    other = grid_mdp(scenario([]), cell=0.5)
+    real = export._write_lines
+    calls = []
+
+    def failing(path, header, lines):
+        calls.append(path)
+        if len(calls) == 3:            # the .sta, after .tra and .lab were written
+            raise OSError("disk full")
+        real(path, header, lines)
+
+    monkeypatch.setattr(export, "_write_lines", failing)
+    with pytest.raises(OSError, match="disk full"):
+        other.to_prism_explicit(tmp_path / "m")
+    with pytest.raises(OSError):
+        calls.clear()
+        other.to_prism_explicit(tmp_path / "new")
+    monkeypatch.setattr(export, "_write_lines", real)
+    # The earlier complete set is untouched, the new prefix has no file, and no temporary is left behind.
+    assert {k: Path(p).read_text() for k, p in first.items()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.lab", "m.sta", "m.tra"]
+
+
+def test_write_to_given_paths_and_the_header_counts_the_lines(tmp_path):
+    import dataclasses
+
+    from ltlplan.mdp.export import write_prism_explicit
+
+    mdp = _fig_like()
+    # An explicit zero in the matrix is no transition: not written, not counted.
+    coo = mdp.transitions.tocoo()
+    far = mdp.num_states - 1
+    assert mdp.transitions[0, far] == 0
+    P = sp.csr_matrix((np.r_[coo.data, 0.0], (np.r_[coo.row, 0], np.r_[coo.col, far])),
+                      shape=mdp.transitions.shape)
+    assert (P.data == 0).sum() == 1
+    zero = dataclasses.replace(mdp, transitions=P)
+    paths = {k: tmp_path / f"staged_{k}.txt" for k in ("tra", "lab", "sta")}
+    write_prism_explicit(zero, paths)
+    lines = paths["tra"].read_text().splitlines()
+    states, choices, transitions = map(int, lines[0].split())
+    assert transitions == len(lines) - 1 == mdp.transitions.nnz
+    assert (states, choices) == (mdp.num_states, 4 * mdp.num_states)
+    with pytest.raises(ValueError, match="keys"):
+        write_prism_explicit(mdp, {"tra": tmp_path / "x"})

@@ -21,21 +21,30 @@ pytest.importorskip("ipykernel")
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
-NAMES = (
-    "01_ltl_planning_on_a_roadmap.ipynb",
-    "02_policies_under_uncertainty.ipynb",
-    "03_sample_counts_and_success.ipynb",
-)
+# Every notebook in the folder is tested; each must declare the headline results it prints (below).
+NAMES = tuple(sorted(path.name for path in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")))
 # Seconds one cell may take before the run is called hung; whole notebooks take well under a minute.
 CELL_TIMEOUT = 240
 # What each notebook must print: the headline results of its walkthrough.
 EXPECTED_OUTPUT = {
-    NAMES[0]: [r"v-u: length 0\.15, .*crosses R5's boundary 2x, is_simple_edge = False",
-               r"v-w: .*crosses R5's boundary 1x, is_simple_edge = True",
-               r"passed: \{'structure': True"],
-    NAMES[1]: [r"\|Q\^yes\| = \d+, \|Q\^no\| = \d+, \|Q\^\?\| = \d+",
-               r"vi: +Pmax = 0\.80\d+", r"--- fig3\.tra: \d+ lines"],
-    NAMES[2]: [r"\d+ runs in [\d.]+ s", r"runs\.csv columns: \['scenario', 'sampler', 'm', 'seed', 'found'"],
+    "01_ltl_planning_on_a_roadmap.ipynb": [
+        r"v-u: length 0\.15, .*crosses R5's boundary 2x, is_simple_edge = False",
+        r"v-w: .*crosses R5's boundary 1x, is_simple_edge = True",
+        r"passed: \{'structure': True",
+        r"empty as LTL: False \| empty over the map's label sets: True"],
+    "02_policies_under_uncertainty.ipynb": [
+        r"\|Q\^yes\| = \d+, \|Q\^no\| = \d+, \|Q\^\?\| = \d+",
+        r"vi: +Pmax = 0\.80\d+", r"--- fig3\.tra: \d+ lines"],
+    "03_sample_counts_and_success.ipynb": [
+        r"\d+ runs in [\d.]+ s", r"runs\.csv columns: \['scenario', 'sampler', 'm', 'seed', 'found'"],
+    "04_planning_on_your_own_map.ipynb": [
+        r"depot: \d+ regions, \d+ polygon vertices", r"'raster': True",
+        r"disk-sum points inside the grown obstacle: True", r"grazing segment collides: True",
+        r"Pmax\(\(!obstacle & !keepout\) U goal\) from x0 = 0\.\d+"],
+    "05_car_like_robots.ipynb": [
+        r"dubins +found=True cost=\d\.\d+ optimal=True roadmap: \d+ vertices, \d+ directed edges",
+        r"dubins: max \|ours - OMPL\| over 2000 pairs = ", r"Dubins paths reverse: False",
+        r"first/last rows = the poses: True"],
 }
 # Where a notebook could leave files: its working directory, the repository root, the benchmark folder
 # (the places relative paths point to). Other folders are left out so that work going on elsewhere in the
@@ -75,6 +84,11 @@ def _execute(nb, cwd: Path):
 def _streams(nb, name: str) -> str:
     return "".join(out.get("text", "") for cell in nb.cells if cell.cell_type == "code"
                    for out in cell.outputs if out.output_type == "stream" and out.name == name)
+
+
+def test_every_notebook_declares_what_it_must_print():
+    assert len(NAMES) >= 3, NAMES
+    assert set(NAMES) == set(EXPECTED_OUTPUT), "add the headline results of a new notebook to EXPECTED_OUTPUT"
 
 
 def test_python3_kernel_is_installed():
@@ -118,13 +132,3 @@ def test_notebook_executes(name, kernel_env):
     assert (NOTEBOOKS / name).read_bytes() == committed
     written = sorted(_repo_files() - before)
     assert not written, f"{name} wrote files into the repository: {written}"
-
-
-def test_benchmark_import_works_from_the_repo_root(kernel_env):
-    """Notebook 03 finds ``benchmarks/`` from the repo root as well as from ``notebooks/``."""
-    nb = nbformat.read(NOTEBOOKS / NAMES[2], as_version=4)
-    first = next(k for k, cell in enumerate(nb.cells) if cell.cell_type == "code")
-    probe = 'print(BENCHMARKS == Path.cwd() / "benchmarks", svs.SAMPLERS)'
-    nb.cells = nb.cells[:first + 1] + [nbformat.v4.new_code_cell(probe)]
-    _execute(nb, REPO)
-    assert _streams(nb, "stdout").strip() == "True ('uniform', 'guided')"

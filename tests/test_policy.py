@@ -89,7 +89,7 @@ def test_initial_cell_in_the_goal_is_decided():
 
 def test_general_formulas_go_to_the_single_dispatch_point(monkeypatch):
     """Only reach-avoid formulas are solved here; every other one goes to the product-MDP synthesis."""
-    import ltlplan.mdp.product
+    import ltlplan.mdp.policy
 
     calls = []
 
@@ -97,7 +97,7 @@ def test_general_formulas_go_to_the_single_dispatch_point(monkeypatch):
         calls.append((formula, epsilon, method))
         return "product policy"
 
-    monkeypatch.setattr(ltlplan.mdp.product, "synthesize_ltl", fake)
+    monkeypatch.setattr(ltlplan.mdp.policy, "synthesize_ltl", fake)
     mdp = grid_mdp(scenarios.fig3(), cell=0.1)
     assert synthesize(mdp, "G F goal1", epsilon=1e-4, method="lp") == "product policy"
     assert len(calls) == 1 and calls[0][1:] == (1e-4, "lp")
@@ -212,8 +212,19 @@ def test_plot_draws_fig_4_and_5(fig3_policy, tmp_path):
     sim = p.simulate(200, seed=0)
     ax = p.plot(simulation=sim)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["satisfying run", "violating run"]
+    assert labels == ["start cell q0", "policy action", "obstacle region", "goal region", "satisfying run",
+                      "violating run", "end of a run"]
     assert len(ax.images) == 1  # the value heat map
+    # The legend sits outside the axes (below), so it covers no arrow.
+    ax.figure.canvas.draw()
+    legend_box = ax.get_legend().get_window_extent()
+    axes_box = ax.get_window_extent()
+    assert legend_box.y1 <= axes_box.y0
+    # The start cell is an outline, not a fill that could read as a value of the colour bar.
+    start = [patch for patch in ax.patches if patch.get_label() == "start cell q0"]
+    assert len(start) == 1 and start[0].get_facecolor()[3] == 0.0
+    i, j = p.mdp.initial_cell
+    assert start[0].get_xy() == pytest.approx((i * p.mdp.cell_size[0], j * p.mdp.cell_size[1]))
     quiver = [c for c in ax.collections if c.__class__.__name__ == "Quiver"]
     arrows = sum(a is not None for row in p.actions_grid() for a in row)
     assert len(quiver) == 1 and quiver[0].U.size == arrows
@@ -221,3 +232,72 @@ def test_plot_draws_fig_4_and_5(fig3_policy, tmp_path):
     ax.figure.savefig(out)
     assert out.stat().st_size > 0
     plt.close(ax.figure)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Hardening ([spec §6], [spec §10]): simulation arguments and memory, precision that cannot be certified
+
+
+@pytest.mark.parametrize("kwargs, source", [
+    ({"runs": -1}, "runs"), ({"runs": 0}, "runs"), ({"runs": 1.5}, "runs"), ({"runs": "10"}, "runs"),
+    ({"runs": True}, "runs"), ({"runs": None}, "runs"), ({"max_steps": 0}, "max_steps"),
+    ({"max_steps": 2.5}, "max_steps"), ({"seed": -3}, "seed"), ({"seed": 0.5}, "seed"),
+    ({"keep": -1}, "keep"), ({"z": 0.0}, "z"), ({"z": float("nan")}, "z"), ({"z": "4"}, "z"),
+])
+def test_simulate_refuses_bad_arguments_naming_them(fig3_policy, kwargs, source):
+    with pytest.raises(InputError) as info:
+        fig3_policy.simulate(**{"runs": 10, **kwargs})
+    assert info.value.source == source
+
+
+def test_simulate_accepts_numpy_integers(fig3_policy):
+    a = fig3_policy.simulate(np.int64(40), seed=np.int32(2), max_steps=np.int64(500))
+    b = fig3_policy.simulate(40, seed=2, max_steps=500)
+    assert (a.successes, a.failures, a.undecided) == (b.successes, b.failures, b.undecided)
+
+
+def test_simulation_in_batches_is_bounded_deterministic_and_unbiased(fig3_policy, monkeypatch):
+    """Runs are simulated in batches of SIMULATION_BATCH (memory bounded for any ``runs``): the first batch
+    is exactly the unbatched simulation, the result depends on the seed alone, and the rate over many small
+    batches still fits the exact value."""
+    import ltlplan.mdp.policy as policy_module
+
+    p = fig3_policy
+    whole = p.simulate(300, seed=5)
+    monkeypatch.setattr(policy_module, "SIMULATION_BATCH", 300)
+    assert p.simulate(300, seed=5).successes == whole.successes
+    monkeypatch.setattr(policy_module, "SIMULATION_BATCH", 128)
+    a, b = p.simulate(1000, seed=5), p.simulate(1000, seed=5)
+    assert (a.successes, a.failures, a.undecided) == (b.successes, b.failures, b.undecided)
+    assert a.runs == 1000 and a.successes + a.failures + a.undecided == 1000
+    assert a.interval[0] <= p.probability <= a.interval[1]
+    assert [t["cells"].tolist() for t in a.trajectories] == [t["cells"].tolist() for t in b.trajectories]
+
+
+def test_epsilon_below_floating_point_reports_the_certified_bound(fig3_policy):
+    """``epsilon=1e-12`` cannot be certified on fig3 (about 2e-12 is): the achieved bound is reported with a
+    PrecisionWarning, and it is sound against Storm's sound mode and the default run's tighter-asked value."""
+    from ltlplan.errors import PrecisionWarning
+
+    mdp = fig3_policy.mdp
+    for formula in ("!obstacle U goal1", "F goal1 & G !obstacle"):
+        with pytest.warns(PrecisionWarning, match=r"epsilon: asked for 1e-12.*certifies the values only"):
+            p = synthesize(mdp, formula, epsilon=1e-12)
+        assert 1e-12 < p.epsilon < 1e-10
+        assert abs(p.probability - fig3_policy.probability) <= p.epsilon + fig3_policy.epsilon
+        assert p.to_json_dict()["epsilon"] == p.epsilon
+    ref = storm_pmax(mdp, 'Pmax=? [ !"obstacle" U "goal1" ]')
+    with pytest.warns(PrecisionWarning):
+        p = synthesize(mdp, "!obstacle U goal1", epsilon=1e-12)
+    np.testing.assert_allclose(p.values_grid().ravel(), ref, atol=p.epsilon + 1e-11)
+
+
+def test_attainable_epsilon_gives_no_precision_warning(fig3_policy):
+    import warnings
+
+    from ltlplan.errors import PrecisionWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PrecisionWarning)
+        p = synthesize(fig3_policy.mdp, "!obstacle U goal1", epsilon=1e-9)
+    assert p.epsilon <= 1e-9

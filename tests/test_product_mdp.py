@@ -19,16 +19,10 @@ from hypothesis import strategies as st
 
 from ltlplan.automata import parity_automaton
 from ltlplan.errors import InputError
+from ltlplan.mdp.end_components import accepting_end_components, maximal_end_components
 from ltlplan.mdp.grid import grid_mdp_from_labels
-from ltlplan.mdp.product import (
-    accepting_end_components,
-    build_product,
-    finite_memory_document,
-    maximal_end_components,
-    product_mdp,
-    synthesize_ltl,
-    universal_memory,
-)
+from ltlplan.mdp.policy import finite_memory_document, synthesize_ltl
+from ltlplan.mdp.product import product_arrays, product_mdp, universal_memory
 
 stormpy = pytest.importorskip("stormpy")
 
@@ -222,7 +216,7 @@ def loop_product(P, label_index, successors, q_init, A):
         s, q = stack.pop()
         for a in range(A):
             row = P.getrow(s * A + a)
-            d = {}
+            d: dict = {}
             for s2, pr in zip(row.indices.tolist(), row.data.tolist(), strict=True):
                 if pr > 0:
                     pair = (s2, int(successors[label_index[s2], q]))
@@ -243,7 +237,7 @@ def test_product_equals_explicit_search(seed):
     label_index = rng.integers(0, L, size=S)
     successors = rng.integers(0, Q, size=(L, Q))
     q_init = int(rng.integers(0, Q))
-    prod = build_product(P, label_index, successors, q_init, num_actions=A)
+    prod = product_arrays(P, label_index, successors, q_init, num_actions=A)
     starts, seen, dist = loop_product(P, label_index, successors, q_init, A)
     pairs = list(zip(prod.cell.tolist(), prod.memory.tolist(), strict=True))
     assert set(pairs) == seen and len(pairs) == len(seen)
@@ -268,6 +262,30 @@ def test_product_of_grid_reads_the_start_cell():
     after = aut.successors_for(mdp.label_sets)
     assert prod.memory[prod.start[0]] == after[mdp.label_index[0], aut.initial]
     assert prod.memory[prod.start[0]] != prod.memory[prod.start[1]]
+
+
+def test_product_too_large_for_memory_is_refused(monkeypatch):
+    """[spec §10]: the product's size is checked before it is built. On a 10 x 10 grid that fits, a limit
+    below the product's transitions x BYTES_PER_TRANSITION refuses the 4-state automaton's product (and
+    names ``cell``), a limit above it admits it; the count is the product's actual transitions."""
+    from ltlplan.errors import JobTooLargeError
+    from ltlplan.mdp.reachability import BYTES_PER_TRANSITION
+
+    mdp = grid_mdp_from_labels(np.array([[0, 0, 2, 1, 3]] * 10), [FREE, OBST, G1, G2])
+    formula = "G F goal1 & G F goal2 & G !obstacle"
+    prod = product_mdp(mdp, parity_automaton(formula, mdp.propositions))
+    needed = prod.transitions.nnz * BYTES_PER_TRANSITION
+    assert needed > 2 * (mdp.transitions.nnz * BYTES_PER_TRANSITION + 64 * mdp.num_states)  # grid fits
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", str(int(needed * 0.99)))
+    with pytest.raises(JobTooLargeError, match=f"a product of {prod.num_states} states") as info:
+        synthesize_ltl(mdp, formula)
+    assert info.value.source == "cell"
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", str(int(needed * 1.01)))
+    assert synthesize_ltl(mdp, formula).values.shape == (prod.num_memory, mdp.num_states)
+    # The search arrays alone (cells x automaton states) are checked before anything is searched.
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", "1K")
+    with pytest.raises(JobTooLargeError, match="up to 50 cells x"):
+        product_mdp(mdp, parity_automaton(formula, mdp.propositions))
 
 
 # -------------------------------------------------------------------------------------- end components

@@ -269,7 +269,7 @@ def test_batch_equals_scalar_2d(m, seed):
     ref = np.array([m.is_simple_edge(p, q) for p, q in zip(P, Q, strict=True)])
     np.testing.assert_array_equal(m.simple_edges(P, Q), ref)
     # On exactly representable maps the vectorized path alone is exact, without the exact fallback.
-    np.testing.assert_array_equal(m._simple_edges(P, Q, exact_fallback=False), ref)
+    np.testing.assert_array_equal(m._edge_rule.simple_edges(P, Q, exact_fallback=False), ref)
 
 
 @st.composite
@@ -308,7 +308,7 @@ def test_batch_equals_scalar_3d(m, seed):
     P, Q = _segments(m, rng, 150, _boundary_points_boxes)
     ref = np.array([m.is_simple_edge(p, q) for p, q in zip(P, Q, strict=True)])
     np.testing.assert_array_equal(m.simple_edges(P, Q), ref)
-    np.testing.assert_array_equal(m._simple_edges(P, Q, exact_fallback=False), ref)
+    np.testing.assert_array_equal(m._edge_rule.simple_edges(P, Q, exact_fallback=False), ref)
 
 
 def test_batch_equals_scalar_on_fig1(fig1):
@@ -385,3 +385,28 @@ def test_rounding_ambiguous_maps_agree_with_the_exact_reference(den):
         ref = np.array([m.is_simple_edge(p, q) for p, q in zip(P, Q, strict=True)])
         assert 0 < ref.sum() < ref.size
         np.testing.assert_array_equal(m.simple_edges(P, Q), ref)
+
+
+@pytest.mark.parametrize("sliver", [False, True])
+def test_exactly_shared_slanted_edges_and_slivers(sliver):
+    """Two polygons on one slanted edge: shared exactly, the batch form needs no fallback; moved by one
+    ulp (a sliver of free space, or an overlap of nothing), the crossing goes to the exact reference.
+    Either way the batch form equals the reference."""
+    corner = np.array([0.6, 0.3])
+    moved = np.nextafter(corner, [1.0, 0.0]) if sliver else corner
+    a = Region.from_polygon("A", {"a"}, [[0.1, 0.1], corner, [0.4, 0.8]])
+    b = Region.from_polygon("B", {"b"}, [moved, [0.9, 0.9], [0.4, 0.8]])
+    m = RegionMap(UNIT2, np.zeros(2), (a, b) + tuple(
+        Region.from_box(f"F{k}", {"f"}, [[0.02 * k, 0.02 * k + 0.01], [0.95, 0.96]]) for k in range(40)))
+    rng = np.random.default_rng(7)
+    P = np.column_stack([rng.uniform(0.3, 0.45, 300), rng.uniform(0.3, 0.5, 300)])   # in A
+    Q = np.column_stack([rng.uniform(0.55, 0.7, 300), rng.uniform(0.6, 0.75, 300)])  # in B
+    ref = [m.is_simple_edge(p, q) for p, q in zip(P, Q, strict=True)]
+    rule, calls = m._edge_rule, []
+    exact = rule.is_simple_edge
+    rule.is_simple_edge = lambda p, q: calls.append(1) or exact(p, q)
+    assert m.simple_edges(P, Q).tolist() == ref
+    # Shared exactly: every crossing is trusted. A sliver: the crossings go to the reference.
+    assert (len(calls) == 0) if not sliver else (len(calls) > 0)
+    if not sliver:
+        assert all(ref)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import json
 
 import numpy as np
 import pytest
@@ -10,30 +10,32 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ltlplan import scenarios
-from ltlplan.automata import buchi_automaton
+from ltlplan.automata import buchi_automaton, language_is_empty
 from ltlplan.errors import InputError
-from ltlplan.planning.planner import plan_on_transition_system
+from ltlplan.experiments.suite import DATA
+from ltlplan.planning.anytime import map_cannot_satisfy, plan_until_found
+from ltlplan.planning.planner import plan, plan_on_transition_system
 from ltlplan.planning.product import build_product, cheapest_lasso
-from ltlplan.roadmap.guided import (
+from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
+from ltlplan.roadmap.sampling import SAMPLERS
+from ltlplan.roadmap.sampling.geometry import RegionGeometry, _split_count
+from ltlplan.roadmap.sampling.guided import (
     COMPONENTS,
-    AutomatonGuide,
     GuidanceShares,
     GuidedSampler,
-    LatticeLead,
-    RegionGeometry,
-    _split_count,
     batch_schedule,
     guided_roadmap,
-    plan_until_found,
     product_reachability,
 )
-from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
+from ltlplan.roadmap.sampling.lead import AutomatonGuide, LatticeLead
+from ltlplan.roadmap.sampling.reach import IncrementalReach
+from ltlplan.roadmap.transys import TransitionSystem
 from ltlplan.world.regions import Region, RegionMap
 from ltlplan.world.scenario import load_scenario
 
 SETTINGS = settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FIG1_FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "benchmarks" / "scenarios"
+SCENARIO_DIR = DATA  # the benchmark scenarios ship with the package
 
 
 def unit_map(regions=(), initial=(0.05, 0.05), bounds=((0.0, 1.0), (0.0, 1.0))) -> RegionMap:
@@ -215,6 +217,45 @@ def test_product_reachability_matches_the_product_module(seed, samples, formula)
     assert reach.found == cheapest_lasso(product).found
 
 
+@given(st.integers(0, 2**16), st.lists(st.integers(1, 60), min_size=1, max_size=5),
+       st.sampled_from([FIG1_FORMULA, "G !obstacle & F goal1", "F G goal2", "G F goal1 & G F goal3",
+                        "!goal2 U goal1", "G !obstacle & F obstacle"]), st.booleans())
+@SETTINGS
+def test_incremental_reach_equals_the_product_after_every_batch(seed, batches, formula, guided):
+    """The update after each batch against the from-scratch product of the same roadmap (an independent
+    construction, product_arrays), and against build_product + cheapest_lasso for the verdict."""
+    fig1 = scenarios.fig1()
+    automaton = buchi_automaton(formula, fig1.propositions)
+    reach = IncrementalReach(automaton)
+    sampler = GuidedSampler(fig1, automaton, 0.2) if guided else "uniform"
+    with RoadmapBuilder(fig1, 0.2, seed=seed, sampler=sampler) as builder:
+        for count in batches:
+            builder.add_samples(count)
+            ts = builder.transition_system()
+            got, want = reach.update(ts), product_reachability(ts, automaton)
+            assert np.array_equal(got.reached, want.reached)
+            assert got.found == want.found == cheapest_lasso(build_product(ts, automaton)).found
+            if guided:
+                sampler.observe(ts)
+    # A roadmap that is not a growth of the last one: the update starts over and is still exact.
+    other = build_roadmap(fig1, 40, 0.2, seed=seed + 1)
+    got, want = reach.update(other), product_reachability(other, automaton)
+    assert np.array_equal(got.reached, want.reached) and got.found == want.found
+
+
+def test_incremental_reach_starts_over_when_an_edge_disappears(fig1):
+    """Same points, an edge fewer: not a growth, so the update must not keep what the edge reached."""
+    automaton = buchi_automaton("G !obstacle & F goal1", fig1.propositions)
+    pts = np.array([[0.02, 0.02], [0.1, 0.02], [0.18, 0.02]])
+    labels = [sorted(s) for s in fig1.label(pts)]
+    reach = IncrementalReach(automaton)
+    full = reach.update(TransitionSystem.from_arrays(pts, [[0, 1], [1, 2]], labels))
+    cut = TransitionSystem.from_arrays(pts, [[0, 1]], labels)
+    assert full.reached_vertices.tolist() == [True, True, True]
+    assert np.array_equal(reach.update(cut).reached, product_reachability(cut, automaton).reached)
+    assert reach.update(cut).reached_vertices.tolist() == [True, True, False]
+
+
 def test_lattice_lead_is_an_accepting_lasso_of_the_lattice_product(fig1):
     automaton = buchi_automaton(FIG1_FORMULA, fig1.propositions)
     guide = AutomatonGuide.build(automaton, fig1.region_labels)
@@ -345,13 +386,65 @@ def test_guided_finds_the_narrow_passage_where_uniform_does_not():
 # ----------------------------------------------------------------------------------------------- anytime
 
 
-def test_until_found_stops_at_the_budget_when_unsatisfiable(fig1):
-    plan = plan_until_found(fig1, "G !obstacle & F obstacle", radius=0.2, seed=0, sampler="guided",
-                            max_samples=230, batch=50)
+def walled_goal_map() -> RegionMap:
+    """goal1 inside a closed obstacle frame: satisfiable over the map's labels, impossible in the plane."""
+    return unit_map([
+        Region.from_polygon("W", {"obstacle"}, [[0.5, 0.5], [0.9, 0.5], [0.9, 0.9], [0.5, 0.9]],
+                            holes=[[[0.6, 0.6], [0.8, 0.6], [0.8, 0.8], [0.6, 0.8]]]),
+        Region.from_box("G", {"goal1"}, [[0.65, 0.75], [0.65, 0.75]]),
+    ])
+
+
+@pytest.mark.parametrize(("max_samples", "batch", "growth", "batches"), [
+    (230, 50, 1.0, [50, 50, 50, 50, 30]),
+    (100, 50, 1.5, [50, 50]),  # the budget is met exactly, not rounded down to a whole batch
+    (30, 50, 1.0, [30]),
+])
+def test_until_found_spends_exactly_the_budget_when_the_geometry_forbids(max_samples, batch, growth, batches):
+    region_map = walled_goal_map()
+    formula = "G !obstacle & F goal1"
+    assert not language_is_empty(formula, label_sets=region_map.region_labels)  # only the walls forbid it
+    plan = plan_until_found(region_map, formula, radius=0.2, seed=0, sampler="guided",
+                            max_samples=max_samples, batch=batch, growth=growth)
     assert not plan.found and plan.cost is None
     info = plan.transition_system.stats["until_found"]
-    assert info["samples"] == 230 and info["samples_needed"] is None and info["checks"] == 5
-    assert plan.samples == 230 and plan.transition_system.num_states == 231
+    assert info["stopped"] == "max_samples" and info["samples_needed"] is None
+    assert info["batches"] == batches and info["samples"] == max_samples == plan.samples
+    assert plan.transition_system.num_states == max_samples + 1
+    # The account is in the plan JSON too.
+    assert json.loads(json.dumps(plan.to_json_dict()))["stats"]["until_found"]["batches"] == batches
+
+
+def _x0_letter(region_map: RegionMap) -> str:
+    labels = region_map.label(np.asarray(region_map.initial).reshape(1, -1))[0]
+    return " & ".join(p if p in labels else f"!{p}" for p in region_map.propositions)
+
+
+@pytest.mark.parametrize("formula", [
+    "false", "G !obstacle & F obstacle", "F(goal1 & goal2)", "goal1", "obstacle U goal1",
+    "G !obstacle & F goal1", "true", "G F goal1 & G F goal2", "F G obstacle",
+])
+def test_the_automaton_alone_decides_exactly_when_spot_finds_no_word(fig1, formula):
+    """Spot's emptiness check on formula ∧ (J(x0) first) ∧ G(a letter of the map) is the oracle."""
+    oracle = language_is_empty(f"({formula}) & ({_x0_letter(fig1)})", label_sets=fig1.region_labels)
+    automaton = buchi_automaton(formula, fig1.propositions)
+    assert map_cannot_satisfy(fig1, automaton) == oracle
+    if oracle:
+        plan = plan_until_found(fig1, formula, radius=0.2, sampler="guided", max_samples=10_000)
+        info = plan.transition_system.stats["until_found"]
+        assert not plan.found and info["stopped"] == "automaton"
+        assert info["samples"] == 0 and info["batches"] == [] and plan.transition_system.num_states == 1
+
+
+def test_unknown_sampler_names_the_known_ones_everywhere(fig1):
+    assert SAMPLERS == ("uniform", "guided")
+    for call in (lambda: plan_until_found(fig1, FIG1_FORMULA, radius=0.2, sampler="Guided"),
+                 lambda: build_roadmap(fig1, 10, 0.2, sampler="Guided"),
+                 lambda: plan("fig1", FIG1_FORMULA, samples=10, sampler="Guided")):
+        with pytest.raises(InputError, match=r"^sampler: unknown sampler 'Guided'; known: uniform, guided$"):
+            call()
+    with pytest.raises(InputError, match="needs the formula"):
+        build_roadmap(fig1, 10, 0.2, sampler="guided")
 
 
 @pytest.mark.parametrize("sampler", ["uniform", "guided"])

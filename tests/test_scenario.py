@@ -225,7 +225,7 @@ def test_file_errors(tmp_path, name, text, fragment):
 
 
 def test_unreadable_files(tmp_path):
-    with pytest.raises(InputError, match=r"nothere\.yaml: cannot read file.*built-ins are fig1"):
+    with pytest.raises(InputError, match=r"nothere\.yaml: cannot read file.*built-ins are depot, fig1"):
         load_scenario(tmp_path / "nothere.yaml")
     with pytest.raises(InputError, match="cannot read file"):
         load_scenario(tmp_path)
@@ -240,7 +240,7 @@ def test_unreadable_files(tmp_path):
 def test_builtin_names(tmp_path, monkeypatch):
     assert "fig1" in scenarios.available()
     assert load_scenario("fig1").source == "fig1.yaml"
-    with pytest.raises(InputError, match="unknown built-in scenario 'nope'; the built-ins are fig1"):
+    with pytest.raises(InputError, match="unknown built-in scenario 'nope'; the built-ins are depot, fig1"):
         scenarios.load("nope")
     # A file of the same name wins over the built-in.
     monkeypatch.chdir(tmp_path)
@@ -374,3 +374,15 @@ def test_plot_into_given_axes_neutral_colour_and_3d():
     assert ax.get_xlim() == (0.0, 2.0)
     assert mcolors.to_hex(ax.patches[1].get_facecolor()[:3]) == OTHER_COLOR
     assert "projection" in ax.get_title() and not ax.texts
+
+
+@pytest.mark.parametrize("bounds", [[[0, 1e300], [0, 1]], [[-1e308, 1e308], [0, 1]], [[0, 1], [0, 2e9]],
+                                    [[1e8, 1e8 + 1e-3], [0, 1]]])
+def test_bounds_that_floats_cannot_handle_are_refused(bounds):
+    with pytest.raises(InputError, match=r"big\.yaml: bounds\[\d\]"):
+        region_map_from_dict({"bounds": bounds, "initial": [bounds[0][0], 0], "regions": []}, "big.yaml")
+
+
+def test_bounds_at_the_limit_are_accepted():
+    m = region_map_from_dict({"bounds": [[-1e9, 1e9], [0, 1]], "initial": [0, 0], "regions": []}, "ok.yaml")
+    assert m.simple_edges([[-1e9, 0.0]], [[1e9, 1.0]]).tolist() == [True]

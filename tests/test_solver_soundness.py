@@ -55,6 +55,6 @@ def test_policy_lower_bounds_the_policys_exact_value(method):
         avoid[1] = True
         r = max_reachability(P, row_start, target, avoid=avoid, method=method)
         exact = _policy_value(P, row_start, r.choice, target, avoid)
-        assert np.all(r.policy_lower <= exact + 1e-12)
+        assert r.policy_lower is not None and np.all(r.policy_lower <= exact + 1e-12)
         assert r.policy_gap <= r.epsilon + 1e-12
         assert np.all(r.lower <= exact + 2 * r.epsilon + 1e-12)

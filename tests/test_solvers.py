@@ -212,7 +212,9 @@ def test_end_components_without_exit_to_target_are_prob0_and_with_exit_are_solve
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), nx=st.integers(2, 9), ny=st.integers(2, 9),
-       density=st.floats(0.0, 0.35), p_intended=st.floats(0.3, 1.0),
+       density=st.floats(0.0, 0.35),
+       # Slips below ~1e-12 are the known limit of the floating-point certificate (next test).
+       p_intended=st.one_of(st.floats(0.3, 1.0 - 1e-9), st.just(1.0)),
        side=st.one_of(st.just(0.0), st.just(1.0), st.floats(0.01, 1.0)),
        method=st.sampled_from(["vi", "lp"]))
 def test_grid_values_equal_storm(seed, nx, ny, density, p_intended, side, method):
@@ -227,6 +229,28 @@ def test_grid_values_equal_storm(seed, nx, ny, density, p_intended, side, method
     assert (r.lower <= ref + 1e-9).all() and (ref <= r.upper + 1e-9).all()
     assert np.array_equal(r.prob1, prob1)
     assert np.array_equal(r.prob0, prob0)
+
+
+def test_slips_below_rounding_report_an_honest_epsilon():
+    """The known limit of the floating-point certificate ([spec §6]): with p_intended = 1 - 1.1e-16 the
+    slips (5.6e-17) are far below the checks' 1e-13 slack, and an end component whose exits are such slips
+    rounds to a closed loop in the quotient. The solver then cannot certify 1e-6; it must say so (a large
+    ``epsilon``), keep Storm's values inside its bounds, and ``synthesize`` must warn, not hide it. (Found
+    by the test above; the example is hypothesis's shrunk one.)"""
+    from ltlplan.errors import PrecisionWarning
+    from ltlplan.mdp.policy import synthesize
+
+    rng = np.random.default_rng(490424)
+    p_intended = 0.9999999999999999
+    mdp, target, avoid = random_grid(rng, 2, 4, 0.25, p_intended, (1.0 - p_intended) / 2.0)
+    r = max_reachability(mdp.transitions, mdp.row_start, target, avoid=avoid, epsilon=1e-6, max_sweeps=2000)
+    ref, prob0, prob1 = storm_check(mdp.transitions, mdp.row_start, target, avoid)
+    assert r.epsilon > 1e-6 and r.epsilon >= 0.5 * float(np.max(r.upper - r.lower))
+    assert (r.lower <= ref + 1e-15).all() and (ref <= r.upper + 1e-15).all()
+    assert np.array_equal(r.prob1, prob1) and np.array_equal(r.prob0, prob0)
+    with pytest.warns(PrecisionWarning, match="certifies the values only within"):
+        policy = synthesize(mdp, "!obstacle U goal1")
+    assert policy.epsilon >= r.epsilon
 
 
 @settings(max_examples=15, deadline=None)

@@ -7,12 +7,20 @@ and an ``(S,)`` state array are reshapes of each other. Every cell has the four 
 shape ``(4 S, S)`` whose row ``4 s + a`` is the distribution of action ``a`` at state ``s``; this is the
 "CSR rows + row groups" form the solvers of :mod:`ltlplan.mdp.reachability` take
 (``row_start = 4 * arange(S + 1)``).
+
+Before any array is built, :func:`grid_mdp` estimates the memory of the grid and its solution and refuses a
+job that would not fit (:func:`check_grid_size`, [spec §10]); where the abstraction loses what the map says
+(a region that labels no cell, a start cell labelled obstacle) it warns with
+:class:`~ltlplan.errors.AbstractionWarning`. The module is a little over 500 lines because the cell
+division, the labelling rule K and the noise model are the one abstraction of [spec §5] and share its
+tolerances; the file exports live in :mod:`ltlplan.mdp.export`.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -21,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import shapely
 
-from ltlplan.errors import InputError
+from ltlplan.errors import AbstractionWarning, InputError
 from ltlplan.world.regions import RegionMap
 
 ACTIONS: tuple[str, ...] = ("right", "up", "left", "down")
@@ -30,6 +38,7 @@ ACTION_DIRECTIONS = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=np.int64)
 
 _REL_TOL = 1e-9        # [spec §5]: cell division and area tolerances, relative
 _PROB_TOL = 1e-12      # [spec §5]: p_intended + 2 p_side may exceed 1 by this much
+_BYTES_PER_CELL = 64   # the labelling's per-cell arrays (keys, masks, the inverse of np.unique)
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,121 +140,107 @@ class GridMDP:
         return [[names[k] for k in row] for row in idx.tolist()]
 
     def to_prism_explicit(self, prefix: str | os.PathLike) -> dict[str, str]:
-        """Write the MDP in PRISM's explicit format: ``prefix.tra``, ``prefix.lab``, ``prefix.sta``.
+        """Write ``prefix.tra``, ``prefix.lab``, ``prefix.sta`` in PRISM's explicit format, all or none.
 
-        ``.tra``: header ``states choices transitions``, then rows ``s a s' p`` sorted by ``s, a, s'``
-        (``a`` is the action index, the action name as 5th column). ``.lab``: header
-        ``0="init" 1="deadlock" 2="p1" ...`` with one label per proposition, then ``s: k1 k2 ...`` for every
-        state that has a label. ``.sta``: header ``(i,j)``, then ``s:(i,j)``.
-
-        Returns
-        -------
-        dict
-            ``{"tra": path, "lab": path, "sta": path}``.
+        See :func:`ltlplan.mdp.export.to_prism_explicit` (formats, reserved labels, atomicity).
         """
-        prefix = os.fspath(prefix)
-        paths = {ext: f"{prefix}.{ext}" for ext in ("tra", "lab", "sta")}
-        s, a, t, p = self._transition_rows()
-        S = self.num_states
-        names = np.asarray(self.actions)[a]
-        _write_lines(paths["tra"], f"{S} {S * self.num_actions} {len(p)}",
-                     _join(s.astype(str), a.astype(str), t.astype(str), p.astype(str), names))
-        props = list(self.propositions)
-        header = " ".join(['0="init"', '1="deadlock"'] + [f'{k + 2}="{n}"' for k, n in enumerate(props)])
-        per_set = [" ".join(str(props.index(n) + 2) for n in sorted(ls, key=props.index))
-                   for ls in self.label_sets]
-        text = np.asarray(per_set, dtype=object)[self.label_index]
-        text[self.initial] = ("0 " + text[self.initial]).strip()
-        text = text.astype(str)
-        has = np.char.str_len(text) > 0
-        _write_lines(paths["lab"], header, _join(np.arange(S)[has].astype(str), text[has], sep=": "))
-        i, j = self.cell_of(np.arange(S))
-        _write_lines(paths["sta"], "(i,j)",
-                     np.char.add(np.char.add(np.char.add(np.arange(S).astype(str), ":("),
-                                             _join(i.astype(str), j.astype(str), sep=",")), ")"))
-        return paths
+        from ltlplan.mdp.export import to_prism_explicit
+
+        return to_prism_explicit(self, prefix)
 
     def to_storm_explicit(self, prefix: str | os.PathLike) -> dict[str, str]:
-        """Write the MDP in Storm's explicit format (``prefix.tra`` with the ``mdp`` hint, ``prefix.lab``
-        with ``#DECLARATION`` / ``#END``), readable by ``stormpy.build_model_from_explicit``.
+        """Write ``prefix.tra`` and ``prefix.lab`` in Storm's explicit format, both or neither.
 
-        Returns
-        -------
-        dict
-            ``{"tra": path, "lab": path}``.
+        See :func:`ltlplan.mdp.export.to_storm_explicit`; readable by ``stormpy.build_model_from_explicit``.
         """
-        prefix = os.fspath(prefix)
-        paths = {ext: f"{prefix}.{ext}" for ext in ("tra", "lab")}
-        s, a, t, p = self._transition_rows()
-        _write_lines(paths["tra"], "mdp", _join(s.astype(str), a.astype(str), t.astype(str), p.astype(str)))
-        props = list(self.propositions)
-        per_set = [" ".join(sorted(ls, key=props.index)) for ls in self.label_sets]
-        text = np.asarray(per_set, dtype=object)[self.label_index]
-        text[self.initial] = ("init " + text[self.initial]).strip()
-        text = text.astype(str)
-        has = np.char.str_len(text) > 0
-        _write_lines(paths["lab"], "#DECLARATION\ninit deadlock " + " ".join(props) + "\n#END",
-                     _join(np.arange(self.num_states)[has].astype(str), text[has]))
-        return paths
+        from ltlplan.mdp.export import to_storm_explicit
 
-    def _transition_rows(self):
-        P = self.transitions.tocsr()
-        P.sort_indices()
-        rows = np.repeat(np.arange(P.shape[0]), np.diff(P.indptr))
-        # numpy's float-to-string is the shortest repr that reads back exactly.
-        return rows // self.num_actions, rows % self.num_actions, P.indices, P.data
-
-
-def _join(*columns: np.ndarray, sep: str = " ") -> np.ndarray:
-    """Join string columns element-wise (numpy's vectorized string ops, no loop per line)."""
-    out = columns[0]
-    for col in columns[1:]:
-        out = np.char.add(np.char.add(out, sep), col)
-    return out
-
-
-def _write_lines(path: str, header: str, lines: np.ndarray) -> None:
-    with open(path, "w") as fh:
-        fh.write(header + "\n")
-        if lines.size:
-            fh.write("\n".join(lines.tolist()) + "\n")
+        return to_storm_explicit(self, prefix)
 
 
 def _check_probabilities(p_intended: float, p_side: float) -> tuple[float, float]:
-    for name, value in (("--p-intended", p_intended), ("--p-side", p_side)):
+    for name, value in (("p_intended", p_intended), ("p_side", p_side)):
         if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
             raise InputError(f"must be a number, got {value!r}", source=name)
         if not (math.isfinite(value) and 0.0 <= value <= 1.0):
             raise InputError(f"probability {value!r} is outside [0, 1]", source=name)
     if p_intended + 2.0 * p_side > 1.0 + _PROB_TOL:
         raise InputError(f"p_intended + 2 p_side = {p_intended + 2.0 * p_side:.15g} exceeds 1 "
-                         f"(p_intended={p_intended!r}, p_side={p_side!r})", source="--p-side")
+                         f"(p_intended={p_intended!r}, p_side={p_side!r})", source="p_side")
     return float(p_intended), float(p_side)
 
 
-def _check_cell(cell, bounds: np.ndarray) -> tuple[tuple[int, int], tuple[float, float]]:
+def _check_cell(cell, bounds: np.ndarray, outcomes: int) -> tuple[tuple[int, int], tuple[float, float]]:
     if np.ndim(cell) == 0:
         sizes = [cell, cell]
     else:
         sizes = list(cell)
         if len(sizes) != 2:
-            raise InputError(f"give one cell size H or two (HX HY), got {len(sizes)} values", source="--cell")
-    shape, hs = [], []
+            raise InputError(f"give one cell size H or two (HX HY), got {len(sizes)} values", source="cell")
+    hs, extents = [], []
     for axis, h in zip("xy", sizes, strict=True):
         if isinstance(h, bool) or not isinstance(h, (int, float, np.floating, np.integer)):
-            raise InputError(f"cell size along {axis} must be a number, got {h!r}", source="--cell")
+            raise InputError(f"cell size along {axis} must be a number, got {h!r}", source="cell")
         h = float(h)
         if not (math.isfinite(h) and h > 0):
-            raise InputError(f"cell size along {axis} must be positive, got {h!r}", source="--cell")
+            raise InputError(f"cell size along {axis} must be positive, got {h!r}", source="cell")
         lo, hi = (float(b) for b in bounds["xy".index(axis)])
-        extent = hi - lo
+        hs.append(h)
+        extents.append((lo, hi, hi - lo))
+    # Before any array exists (a count in floats: it may be astronomically large or infinite).
+    check_grid_size((extents[0][2] / hs[0]) * (extents[1][2] / hs[1]), outcomes)
+    shape = []
+    for axis, h, (lo, hi, extent) in zip("xy", hs, extents, strict=True):
         n = round(extent / h)
         if n < 1 or abs(n * h - extent) > _REL_TOL * extent:
             raise InputError(f"cell size {h!r} does not divide the extent {extent!r} of D along {axis} "
-                             f"([{lo!r}, {hi!r}])", source="--cell")
+                             f"([{lo!r}, {hi!r}])", source="cell")
         shape.append(int(n))
-        hs.append(h)
     return (shape[0], shape[1]), (hs[0], hs[1])
+
+
+def _outcomes(p_intended: float, p_side: float) -> int:
+    """Distinct outcomes per action with positive probability: intended, two slips, stay."""
+    stay = 1.0 - p_intended - 2.0 * p_side
+    return max(1, int(p_intended > 0) + 2 * int(p_side > 0) + int(stay >= _PROB_TOL))
+
+
+def check_grid_size(cells: float, outcomes: int = 3, actions: int = 4) -> None:
+    """Refuse a grid MDP whose build and solution would not fit in memory ([spec §10]).
+
+    The estimate is ``cells × actions × outcomes`` transitions times the solver's measured bytes per
+    transition (:data:`ltlplan.mdp.reachability.BYTES_PER_TRANSITION`: the CSR matrix, the labels and the
+    solver's working set together), plus the per-cell label arrays.
+
+    Parameters
+    ----------
+    cells
+        Number of cells (a float: it may be too large for an array index).
+    outcomes, actions
+        Outcomes per action with positive probability, actions per cell.
+
+    Raises
+    ------
+    JobTooLargeError
+        Naming the parameter ``cell``.
+
+    Examples
+    --------
+    >>> check_grid_size(100.0)         # 10 x 10 cells: fine
+    >>> check_grid_size(1e12)
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.JobTooLargeError: cell: a grid of about 1e+12 cells (1.2e+13 transitions) needs about ...
+    """
+    from ltlplan.mdp.reachability import BYTES_PER_TRANSITION
+    from ltlplan.sizing import check_memory
+
+    transitions = float(cells) * actions * outcomes
+    what = (f"a grid of about {float(cells):.3g} cells ({transitions:.3g} transitions)"
+            if math.isfinite(transitions) else "a grid with more cells than a float can count")
+    check_memory(what,
+                 transitions * BYTES_PER_TRANSITION + float(cells) * _BYTES_PER_CELL, parameter="cell",
+                 advice="use a larger cell")
 
 
 def _initial_index(x: float, lo: float, h: float, n: int) -> int:
@@ -289,11 +284,11 @@ def grid_transitions(shape: tuple[int, int], p_intended: float = 0.8, p_side: fl
             inside = inside_x[int(offsets[a, o, 0])] & inside_y[int(offsets[a, o, 1])]
             data[a, slot_of[a, o]] += probs[o] * inside
             data[a, bounce_slot[a]] += probs[o] * ~inside
-    data = data.transpose(2, 0, 1).reshape(4 * S, width)
-    present = data > 0
+    rows = data.transpose(2, 0, 1).reshape(4 * S, width)
+    present = rows > 0
     targets = np.arange(S).repeat(4)[:, None] + np.tile(slot_key, (S, 1))
     indptr = np.concatenate([[0], np.cumsum(present.sum(axis=1))])
-    P = sp.csr_matrix((data[present], targets[present], indptr),
+    P = sp.csr_matrix((rows[present], targets[present], indptr),
                       shape=(4 * S, S))
     P.has_sorted_indices = True
     return P
@@ -351,7 +346,23 @@ def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[
     A cell whose interior meets a region carrying an over-approximated label (overlap area more than 1e-9 of
     the cell's) gets the over-approximated labels of all regions it meets; otherwise a cell lying wholly in
     one region (outside part at most 1e-9 of its area) gets that region's labels; otherwise the free label.
+
+    Examples
+    --------
+    >>> from ltlplan.world.scenario import load_scenario
+    >>> m = load_scenario({"bounds": [[0, 2], [0, 1]], "initial": [0.5, 0.5],
+    ...                    "regions": [{"name": "G", "labels": ["goal1"], "box": [[1, 2], [0, 1]]}]})
+    >>> sets, index = cell_labels(m, (2, 1), (1.0, 1.0))
+    >>> [sorted(sets[k]) for k in index]
+    [['free'], ['goal1']]
     """
+    label_sets, label_index, _ = _label_cells(region_map, shape, cell_size, over_approximated)
+    return label_sets, label_index
+
+
+def _label_cells(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[float, float],
+                 over_approximated: Sequence[str]):
+    """:func:`cell_labels`, plus (K,) bool: the regions that gave their labels to at least one cell."""
     nx, ny = shape
     S = nx * ny
     origin = (float(region_map.bounds[0, 0]), float(region_map.bounds[1, 0]))
@@ -360,12 +371,14 @@ def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[
     over_bit = {name: 1 << b for b, name in enumerate(over)}
     over_mask = np.zeros(S, dtype=np.int64)
     inside = np.full(S, -1, dtype=np.int64)
+    met = np.zeros(len(region_map.regions), dtype=bool)
     for k, flat, area in _cell_overlaps(region_map, shape, cell_size, origin):
         region = region_map.regions[k]
         bits = sum(over_bit[name] for name in region.labels if name in over_bit)
         if bits:
             meets = area > _REL_TOL * cell_area
             over_mask[flat[meets]] |= bits
+            met[k] = bool(meets.any())
         whole = area >= (1.0 - _REL_TOL) * cell_area
         inside[flat[whole]] = k
     K = len(region_map.regions)
@@ -381,6 +394,9 @@ def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[
             return frozenset({region_map.free_label})
         return region_map.regions[u].labels
 
+    # A region labels a cell when it wins "wholly inside" somewhere, or (over-approximated) meets one.
+    given = met.copy()
+    given[uniq[uniq < K]] = True
     sets = [key_labels(int(u)) for u in uniq]
     # Distinct keys may share a label set (two goal1 regions); order label sets by first occurrence.
     order = np.argsort(first, kind="stable")
@@ -390,7 +406,7 @@ def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[
         if sets[u] not in label_sets:
             label_sets.append(sets[u])
         remap[u] = label_sets.index(sets[u])
-    return tuple(label_sets), remap[inverse.ravel()]
+    return tuple(label_sets), remap[inverse.ravel()], given
 
 
 def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: float = 0.1,
@@ -416,7 +432,18 @@ def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: f
     ------
     InputError
         If the map is not 2-D, the cell size is not positive or does not divide D, or the probabilities are
-        outside [0, 1] or ``p_intended + 2 p_side > 1`` (beyond 1e-12).
+        outside [0, 1] or ``p_intended + 2 p_side > 1`` (beyond 1e-12) (source ``cell``, ``p_intended``,
+        ``p_side``).
+    JobTooLargeError
+        Before any array is built, when the grid and its solution would not fit in the available memory
+        (:func:`check_grid_size`, parameter ``cell``).
+
+    Warns
+    -----
+    AbstractionWarning
+        When a region gives its labels to no cell at this cell size (a goal smaller than a cell vanishes
+        and its probability would silently be 0), and when x0's cell is labelled with an over-approximated
+        label such as ``obstacle``.
 
     Examples
     --------
@@ -436,20 +463,42 @@ def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: f
                          source=source)
     p_intended, p_side = _check_probabilities(p_intended, p_side)
     bounds = np.asarray(region_map.bounds, dtype=float)
-    shape, cell_size = _check_cell(cell, bounds)
+    shape, cell_size = _check_cell(cell, bounds, _outcomes(p_intended, p_side))
     origin = (float(bounds[0, 0]), float(bounds[1, 0]))
-    label_sets, label_index = cell_labels(region_map, shape, cell_size, over_approximated)
+    label_sets, label_index, given = _label_cells(region_map, shape, cell_size, over_approximated)
     t1 = time.perf_counter()
     P = grid_transitions(shape, p_intended, p_side)
     t2 = time.perf_counter()
     x0 = np.asarray(region_map.initial, dtype=float)
     i0 = _initial_index(float(x0[0]), origin[0], cell_size[0], shape[0])
     j0 = _initial_index(float(x0[1]), origin[1], cell_size[1], shape[1])
+    _warn_lost(region_map, source, given, label_sets, cell_size)
+    start_labels = label_sets[int(label_index[i0 * shape[1] + j0])]
+    over_start = sorted(start_labels & set(over_approximated))
+    if over_start:
+        warnings.warn(AbstractionWarning(
+            f"{source}: x0 = ({x0[0]:g}, {x0[1]:g}) lies in cell ({i0}, {j0}), which is labelled "
+            f"{', '.join(over_start)} at cell size {cell_size[0]:g} x {cell_size[1]:g} (the cell meets "
+            f"such a region): the run starts on {over_start[0]}"), stacklevel=2)
     return GridMDP(shape=shape, cell_size=cell_size, origin=origin, label_sets=label_sets,
                    label_index=label_index, propositions=region_map.propositions,
                    initial=i0 * shape[1] + j0, transitions=P, p_intended=p_intended, p_side=p_side,
                    over_approximated=tuple(over_approximated), region_map=region_map,
                    stats={"seconds": {"labels": t1 - t0, "transitions": t2 - t1}})
+
+
+def _warn_lost(region_map: RegionMap, source: str, given: np.ndarray,
+               label_sets: tuple[frozenset[str], ...], cell_size: tuple[float, float]) -> None:
+    """Warn for every region that labels no cell: a goal smaller than a cell would silently vanish."""
+    present = set().union(*label_sets)
+    for k in np.flatnonzero(~given).tolist():
+        region = region_map.regions[k]
+        gone = sorted(region.labels - present)
+        note = f"; no cell has {' or '.join(gone)} any more" if gone else ""
+        warnings.warn(AbstractionWarning(
+            f"{source}: regions[{k}] ({region.name}) gives its labels {sorted(region.labels)} to no cell at "
+            f"cell size {cell_size[0]:g} x {cell_size[1]:g}: no cell lies wholly inside it, or each one "
+            f"that does meets an over-approximated region{note}"), stacklevel=3)
 
 
 def grid_mdp_from_labels(label_grid: np.ndarray, label_sets: Sequence[frozenset[str]],
@@ -478,6 +527,7 @@ def grid_mdp_from_labels(label_grid: np.ndarray, label_sets: Sequence[frozenset[
     i0, j0 = (int(v) for v in initial_cell)
     if not (0 <= i0 < nx and 0 <= j0 < ny):
         raise InputError(f"initial cell {initial_cell} is outside the {nx} x {ny} grid", source="initial")
+    check_grid_size(float(nx) * float(ny), _outcomes(p_intended, p_side))
     t0 = time.perf_counter()
     used, first, inverse = np.unique(label_grid.ravel(), return_index=True, return_inverse=True)
     # Same convention as the geometric constructor: label sets in order of first occurrence.
@@ -491,8 +541,9 @@ def grid_mdp_from_labels(label_grid: np.ndarray, label_sets: Sequence[frozenset[
     sets = distinct
     P = grid_transitions((nx, ny), p_intended, p_side)
     props = tuple(sorted(set().union(*sets) | set(propositions or ())))
-    return GridMDP(shape=(nx, ny), cell_size=tuple(float(c) for c in np.broadcast_to(cell_size, 2)),
-                   origin=tuple(float(c) for c in origin), label_sets=tuple(sets),
+    hx, hy = (float(c) for c in np.broadcast_to(cell_size, 2))
+    ox, oy = (float(c) for c in origin)
+    return GridMDP(shape=(nx, ny), cell_size=(hx, hy), origin=(ox, oy), label_sets=tuple(sets),
                    label_index=inverse.ravel().astype(np.int64), propositions=props,
                    initial=i0 * ny + j0, transitions=P, p_intended=p_intended, p_side=p_side,
                    stats={"seconds": {"transitions": time.perf_counter() - t0}})

@@ -6,15 +6,42 @@ cell, and an action per (memory, cell). Memoryless reach-avoid is the case ``M =
 
 Reading convention ([spec §4]): the memory reads the label of every visited cell, the initial one
 included, so at the start the memory is ``memory_next[memory_initial, label_index[q0]]``.
+
+Data flows one way: :mod:`ltlplan.mdp.grid` builds the MDP, :mod:`ltlplan.mdp.reachability` (reach-avoid)
+or :mod:`ltlplan.mdp.product` (full LTL) return arrays, and this module assembles the :class:`Policy` and
+its JSON. :func:`synthesize` is the one place that decides which route a formula takes.
+
+Precision ([spec §6]): each policy's ``epsilon`` is the bound the solver certified, for the values and for
+the policy attaining them. When the ``epsilon`` asked for is below what floating point can certify, the
+achieved (larger) bound is reported and a :class:`~ltlplan.errors.PrecisionWarning` says so; a smaller
+bound than the certified one is never reported.
+
+The module is about 550 lines: the policy, its simulation, both synthesis routes and the controller
+document are one object and the functions that make it; the solvers it calls live elsewhere.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
+import warnings
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ltlplan.errors import InputError, PrecisionWarning
 from ltlplan.mdp.grid import GridMDP
+from ltlplan.stats import wilson_interval  # the one Wilson interval; re-exported here
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from ltlplan.automata import ParityAutomaton
+    from ltlplan.mdp.product import LTLSolution
+
+# Runs stepped together by ``Policy.simulate``: bounds its working memory (about 250 bytes per run of the
+# batch at each step, some 16 MB) whatever ``runs`` is (``runs=10**8`` in one batch once took 22 GB);
+# batch ``k > 0`` draws from ``default_rng([seed, k])``, so results depend on the seed alone.
+SIMULATION_BATCH = 1 << 16
 
 
 @dataclass
@@ -66,19 +93,6 @@ class SimulationResult:
             "trajectories": [{"outcome": t["outcome"], "cells": t["cells"].tolist()}
                              for t in self.trajectories],
         }
-
-
-def wilson_interval(successes: int, runs: int, z: float = 4.0) -> tuple[float, float]:
-    """Return the Wilson score interval of a binomial proportion, ``z`` standard errors on each side."""
-    if runs <= 0:
-        return (0.0, 1.0)
-    p = successes / runs
-    denom = 1.0 + z * z / runs
-    centre = (p + z * z / (2 * runs)) / denom
-    half = z * np.sqrt(p * (1 - p) / runs + z * z / (4 * runs * runs)) / denom
-    low = 0.0 if successes == 0 else max(0.0, float(centre - half))
-    high = 1.0 if successes == runs else min(1.0, float(centre + half))
-    return (low, high)
 
 
 @dataclass
@@ -149,36 +163,79 @@ class Policy:
 
     def simulate(self, runs: int = 1000, seed: int = 0, max_steps: int | None = None,
                  keep: int = 3, z: float = 4.0) -> SimulationResult:
-        """Simulate ``runs`` runs from q0, all stepping together, deterministic by ``seed`` ([PPFM §5.3]).
+        """Simulate ``runs`` runs from q0, deterministic by ``seed`` ([PPFM §5.3]).
 
         A run ends satisfied on reaching a ``success`` pair, violated on a ``failure`` pair; after
         ``max_steps`` steps (default ``100 (nx + ny) + 10000``) it is undecided and counted as not satisfied;
-        almost-sure policies can still need long runs (slip-by-slip progress past obstacles).
+        almost-sure policies can still need long runs (slip-by-slip progress past obstacles). Runs step
+        together in batches of :data:`SIMULATION_BATCH`, so memory stays bounded (a few tens of MB) for any
+        ``runs``; the batches and their random streams depend on ``seed`` alone.
 
         Parameters
         ----------
         runs
-            Number of runs.
+            Number of runs, a positive integer.
         seed
-            Seed of numpy's generator.
+            Seed of numpy's generator (a non-negative integer).
         max_steps
-            Step cap per run.
+            Step cap per run, a positive integer.
         keep
             Sample trajectories kept per outcome (from the first 200 runs; a sample run longer than
             20 000 steps is kept truncated).
         z
-            Width of the Wilson interval in standard errors.
+            Width of the Wilson interval in standard errors, positive.
 
         Returns
         -------
         SimulationResult
+
+        Raises
+        ------
+        InputError
+            On a bad argument, naming it (``runs``, ``seed``, ``max_steps``, ``keep``, ``z``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from ltlplan.mdp.grid import grid_mdp_from_labels
+        >>> mdp = grid_mdp_from_labels(np.array([[0], [1]]), [frozenset({"free"}), frozenset({"goal1"})])
+        >>> sim = synthesize(mdp, "F goal1").simulate(100, seed=1)
+        >>> sim.successes, sim.undecided
+        (100, 0)
+        >>> synthesize(mdp, "F goal1").simulate(1.5)
+        Traceback (most recent call last):
+        ...
+        ltlplan.errors.InputError: runs: must be a positive integer, got 1.5
         """
         mdp = self.mdp
         nx, ny = mdp.shape
+        runs = _positive_int(runs, "runs")
         if max_steps is None:
             max_steps = 100 * (nx + ny) + 10000
-        runs = int(runs)
-        rng = np.random.default_rng(seed)
+        max_steps = _positive_int(max_steps, "max_steps")
+        seed = _positive_int(seed, "seed", minimum=0)
+        keep = _positive_int(keep, "keep", minimum=0)
+        if isinstance(z, bool) or not isinstance(z, numbers.Real) or not (math.isfinite(z) and z > 0):
+            raise InputError(f"must be a positive number, got {z!r}", source="z")
+        successes = failures = 0
+        trajectories: list[dict] = []
+        for batch, start in enumerate(range(0, runs, SIMULATION_BATCH)):
+            rng = np.random.default_rng(seed if batch == 0 else [seed, batch])
+            status, samples = self._simulate_batch(rng, min(SIMULATION_BATCH, runs - start), max_steps,
+                                                   record=keep if batch == 0 else 0)
+            successes += int((status == 1).sum())
+            failures += int((status == 2).sum())
+            trajectories.extend(samples)
+        return SimulationResult(runs=runs, successes=successes, failures=failures,
+                                undecided=runs - successes - failures, success_rate=successes / runs,
+                                interval=wilson_interval(successes, runs, z), trajectories=trajectories,
+                                seed=seed, max_steps=max_steps)
+
+    def _simulate_batch(self, rng: np.random.Generator, runs: int, max_steps: int,
+                        record: int) -> tuple[np.ndarray, list[dict]]:
+        """Step ``runs`` runs together; return their status (1 satisfied, 2 violated, 0 undecided) and up to
+        ``record`` sample trajectories of each outcome from the first 200 runs."""
+        mdp = self.mdp
         P = mdp.transitions
         indptr, indices, data = P.indptr, P.indices, P.data
         width = int(np.diff(indptr).max())
@@ -189,7 +246,7 @@ class Policy:
         state = np.full(runs, mdp.initial, dtype=np.int64)
         memory = np.full(runs, memory_next[self.memory_initial, mdp.label_index[mdp.initial]], dtype=np.int64)
         status = np.where(success[memory, state], 1, np.where(failure[memory, state], 2, 0))
-        recorded = min(runs, 200)
+        recorded = min(runs, 200) if record else 0
         history_cap = 20_000  # steps kept per sample run: bounds the memory of very long runs
         history_s = [state[:recorded].astype(np.int32)]
         history_m = [memory[:recorded].astype(np.int32)]
@@ -214,25 +271,20 @@ class Policy:
             memory[active] = memory_next[m, mdp.label_index[nxt]]
             sa, ma = state[active], memory[active]
             status[active] = np.where(success[ma, sa], 1, np.where(failure[ma, sa], 2, 0))
-            if steps < history_cap and active[0] < recorded:
+            if recorded and steps < history_cap and active[0] < recorded:
                 history_s.append(state[:recorded].astype(np.int32))
                 history_m.append(memory[:recorded].astype(np.int32))
                 length[active[active < recorded]] += 1
-        successes = int((status == 1).sum())
-        failures = int((status == 2).sum())
-        hs, hm = np.stack(history_s, axis=1), np.stack(history_m, axis=1)
-        outcome_names = {1: "satisfied", 2: "violated", 0: "undecided"}
         trajectories = []
-        for code in (1, 2, 0):
-            for r in np.flatnonzero(status[:recorded] == code)[:keep].tolist():
-                cells = np.column_stack(mdp.cell_of(hs[r, :length[r]]))
-                trajectories.append({"cells": cells, "points": mdp.cell_centers[hs[r, :length[r]]],
-                                     "memory": hm[r, :length[r]], "outcome": outcome_names[code]})
-        return SimulationResult(runs=runs, successes=successes, failures=failures,
-                                undecided=runs - successes - failures,
-                                success_rate=successes / runs if runs else 0.0,
-                                interval=wilson_interval(successes, runs, z), trajectories=trajectories,
-                                seed=seed, max_steps=int(max_steps))
+        if recorded:
+            hs, hm = np.stack(history_s, axis=1), np.stack(history_m, axis=1)
+            outcome_names = {1: "satisfied", 2: "violated", 0: "undecided"}
+            for code in (1, 2, 0):
+                for r in np.flatnonzero(status[:recorded] == code)[:record].tolist():
+                    cells = np.column_stack(mdp.cell_of(hs[r, :length[r]]))
+                    trajectories.append({"cells": cells, "points": mdp.cell_centers[hs[r, :length[r]]],
+                                         "memory": hm[r, :length[r]], "outcome": outcome_names[code]})
+        return status, trajectories
 
     def plot(self, ax=None, **kwargs):
         """Draw the policy ([PPFM Fig. 4]): see :func:`ltlplan.viz.mdp.plot_policy`."""
@@ -258,8 +310,6 @@ class Policy:
 
     def _finite_memory_dict(self) -> dict:
         # The whole controller (memory layers and the automaton as memory update) of docs/ltl_mdp.md §3.
-        from ltlplan.mdp.product import finite_memory_document
-
         return finite_memory_document(self)
 
 
@@ -269,7 +319,8 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
     Reach-avoid formulas ``phi1 U phi2`` and ``F phi2`` (propositional ``phi1``, ``phi2``; the report's
     ``!obstacle U goal1``) are solved here as ``Pmax[!avoid U target]`` with target = cells where ``phi2``
     holds and avoid = cells where neither holds, with a memoryless policy (one memory state). Every other
-    formula goes to :func:`_synthesize_general` (product with a deterministic parity automaton).
+    formula goes to :func:`synthesize_ltl` (product with a deterministic parity automaton); this function
+    is the one place that decides.
 
     Parameters
     ----------
@@ -291,6 +342,12 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
     InputError
         On a bad formula (source ``"formula"``) or a bad ``epsilon`` / ``method``.
 
+    Warns
+    -----
+    PrecisionWarning
+        When ``epsilon`` is below what floating point can certify; ``Policy.epsilon`` is then the larger
+        bound actually certified.
+
     Examples
     --------
     >>> import numpy as np
@@ -308,16 +365,15 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
     canonical = parse_formula(formula, mdp.propositions)
     parts = reach_avoid_parts(canonical)
     if parts is None:
-        return _synthesize_general(mdp, canonical, epsilon=epsilon, method=method)
+        return synthesize_ltl(mdp, canonical, epsilon=epsilon, method=method)
     phi1, phi2 = parts
     target = evaluate(phi2, mdp.label_sets)[mdp.label_index]
     avoid = ~evaluate(phi1, mdp.label_sets)[mdp.label_index] & ~target
     result = max_reachability(mdp.transitions, mdp.row_start, target, epsilon=epsilon, method=method,
                               avoid=avoid)
     values = result.values
-    result.check_precision(epsilon)
     return Policy(mdp=mdp, formula=canonical, probability=float(values[mdp.initial]),
-                  epsilon=float(result.epsilon), memory_initial=0,
+                  epsilon=_certified(result.certified_epsilon, epsilon), memory_initial=0,
                   memory_next=np.zeros((1, len(mdp.label_sets)), dtype=np.int64),
                   actions=result.choice[None, :].astype(np.int64), values=values[None, :],
                   success=target[None, :], failure=result.prob0[None, :],
@@ -327,8 +383,159 @@ def synthesize(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str
                          "prob1_states": int(result.prob1.sum()), "prob0_states": int(result.prob0.sum())})
 
 
-def _synthesize_general(mdp: GridMDP, formula: str, *, epsilon: float, method: str) -> Policy:
-    """The single dispatch point for full LTL: the product with a parity automaton ([PPFM §5.2])."""
-    from ltlplan.mdp.product import synthesize_ltl
+def synthesize_ltl(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str = "vi") -> Policy:
+    """Return a finite-memory policy maximizing the probability of an LTL ``formula`` ([PPFM §5.2]).
 
-    return synthesize_ltl(mdp, formula, epsilon=epsilon, method=method)
+    The full-LTL route, which :func:`synthesize` takes for every formula that is not reach-avoid; called
+    directly it solves any formula (reach-avoid ones included) through the product, which cross-checks the
+    two routes. The memory is the state of the complete deterministic parity automaton of ``formula``; it
+    is updated on the label of every visited cell, the start cell included ([spec §4]), exactly as
+    :meth:`Policy.simulate` carries it. Values are computed for every cell as start ([spec §6]), each within
+    the reported ``epsilon``.
+
+    Parameters
+    ----------
+    mdp
+        The grid MDP ([PPFM §5.1]).
+    formula
+        LTL in Spot's syntax over the map's propositions.
+    epsilon
+        Absolute error bound asked for on every value ([spec §6]).
+    method
+        ``"vi"`` (sound iteration) or ``"lp"`` (the report's linear program, eq. 1).
+
+    Returns
+    -------
+    Policy
+        Arrays indexed ``[memory, cell]``. Pairs that no run from any start cell can reach have value NaN,
+        action ``-1`` and neither ``success`` nor ``failure`` set.
+
+    Raises
+    ------
+    InputError
+        On a syntax error or an unknown proposition (source ``"formula"``); a product too large for the
+        memory (:class:`~ltlplan.errors.JobTooLargeError`, parameter ``cell``).
+
+    Examples
+    --------
+    Bottom row goal1 | free | free, top row obstacles, start in the middle: one move left survives with
+    probability 0.8 / 0.9 (a slip up hits an obstacle, a slip down bounces back), then "down" stays put.
+
+    >>> import numpy as np
+    >>> from ltlplan.mdp.grid import grid_mdp_from_labels
+    >>> sets = [frozenset({"free"}), frozenset({"obstacle"}), frozenset({"goal1"})]
+    >>> mdp = grid_mdp_from_labels(np.array([[2, 1], [0, 1], [0, 1]]), sets, (1, 0))
+    >>> policy = synthesize_ltl(mdp, "G !obstacle & F G goal1")
+    >>> round(policy.probability, 6), policy.actions_grid()[1][0]
+    (0.888889, 'left')
+    """
+    from ltlplan.automata import parity_automaton
+    from ltlplan.mdp.product import solve_ltl
+
+    automaton = parity_automaton(formula, mdp.propositions)
+    solution = solve_ltl(mdp, automaton, epsilon=epsilon, method=method)
+    return _ltl_policy(mdp, automaton, solution, method=method,
+                       epsilon=_certified(solution.reachability.certified_epsilon, epsilon))
+
+
+def _ltl_policy(mdp: GridMDP, automaton: ParityAutomaton, solution: LTLSolution, *, method: str,
+                epsilon: float) -> Policy:
+    """Lay the product-state arrays of ``solution`` out as ``[memory, cell]`` grids of a :class:`Policy`."""
+    product = solution.product
+    q, s = product.num_memory, product.num_cells
+    values = np.full((q, s), np.nan)
+    actions = np.full((q, s), -1, dtype=np.int64)
+    success = np.zeros((q, s), dtype=bool)
+    failure = np.zeros((q, s), dtype=bool)
+    values[product.memory, product.cell] = solution.values
+    actions[product.memory, product.cell] = solution.choice
+    success[product.memory, product.cell] = solution.success
+    failure[product.memory, product.cell] = solution.failure
+    probability = float(solution.values[product.start[int(mdp.initial)]])
+    stats = {
+        "method": method,
+        "iterations": solution.reachability.iterations,
+        "seconds": {**solution.seconds,
+                    **{f"solver_{k}": v for k, v in solution.reachability.seconds.items()}},
+        "automaton_states": automaton.num_states,
+        "priorities": sorted(int(p) for p in np.unique(automaton.priority)),
+        "product_states": product.num_states,
+        "product_choices": int(product.row_start[-1]),
+        "product_transitions": int(product.transitions.nnz),
+        "accepting_states": int(solution.accepting.target.sum()),
+        "accepting_components": int(solution.accepting.component.max()) + 1,
+    }
+    return Policy(mdp=mdp, formula=automaton.formula, probability=probability, epsilon=epsilon,
+                  memory_initial=int(automaton.initial),
+                  memory_next=automaton.successors_for(mdp.label_sets).T.copy(), actions=actions,
+                  values=values, success=success, failure=failure, automaton_hoa=automaton.hoa, stats=stats)
+
+
+def finite_memory_document(policy: Policy) -> dict:
+    """Return the finite-memory controller of ``policy`` as plain JSON data ([PPFM §5.2]; [spec §4, §7]).
+
+    Everything a robot needs to execute the policy without ltlplan (``docs/ltl_mdp.md``): grid arrays are
+    indexed ``[m][i][j]`` like [spec §7]'s ``[i][j]``, with one layer per memory state ``m``.
+
+    - start in cell ``(i, j)``: ``m = next_memory[initial_memory][label_index[i][j]]``;
+    - in cell ``(i, j)`` with memory ``m``: take ``actions[m][i][j]``; on entering cell ``(i2, j2)``,
+      ``m = next_memory[m][label_index[i2][j2]]``;
+    - ``null`` action: value 0 (``failure``) or the formula is already decided; inside an accepting end
+      component (``success``) the action is *not* null and the robot must keep following it.
+
+    Parameters
+    ----------
+    policy
+        A policy from :func:`synthesize_ltl` (or a memoryless reach-avoid one, ``M == 1``).
+
+    Returns
+    -------
+    dict
+        ``memory_states``, ``initial_memory``, ``label_sets`` (sorted names), ``label_index`` ([i][j]),
+        ``next_memory`` ([m][l]), ``actions`` ([m][i][j], name or null), ``values`` ([m][i][j], null where
+        the pair is unreachable), ``success``, ``failure`` ([m][i][j] bool), ``automaton_hoa``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ltlplan.mdp.grid import grid_mdp_from_labels
+    >>> mdp = grid_mdp_from_labels(np.array([[0, 1]]), [frozenset({"a"}), frozenset({"b"})])
+    >>> doc = finite_memory_document(synthesize(mdp, "G F a & G F b"))
+    >>> doc["label_sets"], doc["label_index"]
+    ([['a'], ['b']], [[0, 1]])
+    """
+    mdp = policy.mdp
+    shape = (-1, *mdp.shape)
+    names = np.array([*mdp.actions, None], dtype=object)
+    actions = np.asarray(policy.actions)
+    values = np.asarray(policy.values, dtype=float).reshape(shape).tolist()
+    return {
+        "memory_states": int(actions.shape[0]),
+        "initial_memory": int(policy.memory_initial),
+        "label_sets": [sorted(ls) for ls in mdp.label_sets],
+        "label_index": np.asarray(mdp.label_index).reshape(mdp.shape).tolist(),
+        "next_memory": np.asarray(policy.memory_next).tolist(),
+        "actions": names[np.where(actions < 0, len(mdp.actions), actions)].reshape(shape).tolist(),
+        "values": [[[None if math.isnan(v) else v for v in row] for row in layer] for layer in values],
+        "success": np.asarray(policy.success).reshape(shape).tolist(),
+        "failure": np.asarray(policy.failure).reshape(shape).tolist(),
+        "automaton_hoa": policy.automaton_hoa,
+    }
+
+
+def _certified(achieved: float, asked: float) -> float:
+    """The epsilon to report: the certified bound, with a PrecisionWarning where it misses the one asked."""
+    achieved = float(achieved)
+    if not achieved <= float(asked):
+        warnings.warn(PrecisionWarning(
+            f"epsilon: asked for {float(asked):.3g}, but floating point certifies the values only within "
+            f"{achieved:.3g}; reporting {achieved:.3g}"), stacklevel=3)
+    return achieved
+
+
+def _positive_int(value, name: str, *, minimum: int = 1) -> int:
+    """``value`` as an int, refused with InputError naming ``name`` unless it is an integer >= minimum."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < minimum:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise InputError(f"must be {what}, got {value!r}", source=name)
+    return int(value)

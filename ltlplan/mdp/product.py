@@ -1,4 +1,4 @@
-"""Full LTL on the grid MDP: product with a deterministic parity automaton, end components, policies.
+"""Full LTL on the grid MDP: the product with a deterministic parity automaton and its solution.
 
 [PPFM §5.2] solves ``Pmax[phi]`` for reach-avoid formulas by plain reachability. For any LTL formula the
 standard route (Baier & Katoen, *Principles of Model Checking*, ch. 10: ω-regular properties of MDPs
@@ -9,21 +9,25 @@ via deterministic automata and accepting end components) is:
 2. build the product MDP M × A, whose state ``(s, q)`` is a cell and the automaton state after reading
    that cell's label ([spec §4]: the automaton reads every visited cell, the start cell included);
 3. find the *accepting end components*: for each even priority ``k`` the maximal end components of the
-   sub-MDP on the states of priority ``>= k`` that contain a state of priority ``k``;
+   sub-MDP on the states of priority ``>= k`` that contain a state of priority ``k``
+   (:func:`ltlplan.mdp.end_components.accepting_end_components`, which argues why reaching them is
+   exactly satisfying ``phi``);
 4. ``Pmax[phi]`` from ``(s, q)`` is the maximal probability of reaching their union, computed with the
    sound reachability solver of :mod:`ltlplan.mdp.reachability` (same error guarantee, [spec §6]);
 5. the policy is finite-memory with the automaton as memory: the reachability choice outside the
    accepting end components, and inside one an action that stays in it and walks down the attractor layers
    towards its priority-``k`` states, so that they are seen infinitely often and nothing below ``k`` ever is.
 
-Everything here is array code on scipy CSR matrices in the row-group layout of
+This module returns arrays (:class:`ProductMDP`, :class:`LTLSolution`); :mod:`ltlplan.mdp.policy` turns
+them into a :class:`~ltlplan.mdp.policy.Policy`. :func:`product_arrays` is the array core,
+:func:`product_mdp` the one entry from a grid MDP and an automaton (it estimates the product's size first,
+[spec §10]). Everything here is array code on scipy CSR matrices in the row-group layout of
 :mod:`ltlplan.mdp.reachability`:
 ``A`` consecutive rows per state, row ``p * A + a`` is action ``a`` of product state ``p``.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -32,13 +36,22 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ltlplan.automata import ParityAutomaton, parity_automaton
 from ltlplan.mdp import reachability as solvers
-from ltlplan.mdp.reachability import EndComponents, _row_states, maximal_end_components  # noqa: F401 (re-exported)
+from ltlplan.mdp.end_components import AcceptingEndComponents, accepting_end_components
+from ltlplan.mdp.reachability import BYTES_PER_TRANSITION
+from ltlplan.ragged import ranges
+from ltlplan.sizing import check_memory
 
-if TYPE_CHECKING:  # pragma: no cover - typing only; policy imports this module lazily
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from ltlplan.automata import ParityAutomaton
     from ltlplan.mdp.grid import GridMDP
-    from ltlplan.mdp.policy import Policy
+
+# Bytes per (cell, automaton state) pair of the reachability search: ``seen`` (1), ``stamp`` (8) and
+# ``flat_index`` (8), plus the frontier's share.
+_SEARCH_BYTES = 24
+_ADVICE = "use a larger cell or a formula with a smaller automaton"
+# Measured like BYTES_PER_TRANSITION, on the product of ``G F goal1 & G F free & G !obstacle`` (4 automaton
+# states): 146 B per product transition at 200 x 200 cells, 116 B at 400 x 400; the same constant serves.
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -108,15 +121,7 @@ def _successor_graph(transitions: sp.csr_matrix, num_states: int, num_actions: i
     return graph
 
 
-def _gather_rows(indptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions of the entries of CSR ``rows`` (and the owner of each) without a loop over rows."""
-    counts = indptr[rows + 1] - indptr[rows]
-    owner = np.repeat(np.arange(rows.shape[0]), counts)
-    offsets = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    return indptr[rows][owner] + offsets, owner
-
-
-def build_product(
+def product_arrays(
     transitions: sp.csr_matrix,
     label_index: np.ndarray,
     successors: np.ndarray,
@@ -150,6 +155,22 @@ def build_product(
     Returns
     -------
     ProductMDP
+
+    Raises
+    ------
+    JobTooLargeError
+        Before the search (cells × automaton states) and before the product's transitions are built, when
+        they and their solution would not fit in memory ([spec §10]; parameter ``cell``).
+
+    Examples
+    --------
+    Two cells, each action moving to the other one; the automaton counts the visits to cell 1 modulo 2.
+
+    >>> import numpy as np, scipy.sparse as sp
+    >>> P = sp.csr_matrix(np.array([[0., 1.], [1., 0.]]))
+    >>> product = product_arrays(P, np.array([0, 1]), np.array([[0, 1], [1, 0]]), 0, num_actions=1)
+    >>> product.num_states, product.cell.tolist(), product.memory.tolist()
+    (4, [0, 0, 1, 1], [0, 1, 0, 1])
     """
     transitions = sp.csr_matrix(transitions, copy=True)
     transitions.sum_duplicates()
@@ -163,6 +184,10 @@ def build_product(
                          f"not {transitions.shape}")
     priority = np.zeros(num_memory, dtype=np.int64) if priority is None else np.asarray(priority, np.int64)
 
+    # [spec §10]: the search arrays are cells x automaton states, whatever is reachable; check them first.
+    check_memory(f"a product of up to {num_cells} cells x {num_memory} automaton states",
+                 float(num_cells) * num_memory * _SEARCH_BYTES, parameter="cell", advice=_ADVICE)
+
     # Breadth-first search over (cell, memory) from every start pair at once, one layer per round: the
     # automaton is deterministic, so a product successor is determined by the successor cell alone.
     graph = _successor_graph(transitions, num_cells, num_actions)
@@ -174,7 +199,8 @@ def build_product(
     seen[frontier] = True
     while frontier.size:
         src_cell, src_memory = np.divmod(frontier, num_memory)
-        positions, owner = _gather_rows(graph.indptr, src_cell)
+        # ``owner`` indexes the frontier (it selects the source memory), so the plain ragged expansion.
+        owner, positions = ranges(graph.indptr[src_cell], np.diff(graph.indptr)[src_cell])
         dst_cell = graph.indices[positions]
         dst = dst_cell * num_memory + successors[label_index[dst_cell], src_memory[owner]]
         dst = dst[~seen[dst]]
@@ -185,6 +211,11 @@ def build_product(
     ids = np.flatnonzero(seen)
     cell, memory = np.divmod(ids, num_memory)
     n = ids.shape[0]
+    # The reachable states are known now: the product's transitions are exactly those of their cells.
+    cell_entries = transitions.indptr[(cells + 1) * num_actions] - transitions.indptr[cells * num_actions]
+    entries = float(cell_entries[cell].sum())
+    check_memory(f"a product of {n} states and {entries:.3g} transitions", entries * BYTES_PER_TRANSITION,
+                 parameter="cell", advice=_ADVICE)
     flat_index = np.full(num_cells * num_memory, -1, dtype=np.int64)
     flat_index[ids] = np.arange(n)
 
@@ -212,9 +243,26 @@ def build_product(
 def product_mdp(mdp: GridMDP, automaton: ParityAutomaton) -> ProductMDP:
     """Return the reachable product of a grid MDP and a deterministic parity automaton ([PPFM §5.2]).
 
-    See :func:`build_product`; the automaton reads ``mdp.label_sets``.
+    The one object-level entry to :func:`product_arrays`; the automaton reads ``mdp.label_sets``.
+
+    Raises
+    ------
+    JobTooLargeError
+        Before anything is built, when the product's search arrays (``cells × automaton states``) or,
+        once the reachable states are counted, the product and its solution would not fit in memory
+        ([spec §10]; parameter ``cell``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ltlplan.automata import parity_automaton
+    >>> from ltlplan.mdp.grid import grid_mdp_from_labels
+    >>> mdp = grid_mdp_from_labels(np.array([[0, 1]]), [frozenset({"a"}), frozenset({"b"})])
+    >>> product = product_mdp(mdp, parity_automaton("G F a & G F b", mdp.propositions))
+    >>> product.num_cells, product.num_states <= product.num_cells * product.num_memory
+    (2, True)
     """
-    return build_product(
+    return product_arrays(
         mdp.transitions,
         mdp.label_index,
         automaton.successors_for(mdp.label_sets),
@@ -222,120 +270,6 @@ def product_mdp(mdp: GridMDP, automaton: ParityAutomaton) -> ProductMDP:
         priority=automaton.priority,
         num_actions=len(mdp.actions),
     )
-
-
-# --------------------------------------------------------------------------------------------------------
-# End components
-# --------------------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class AcceptingEndComponents:
-    """The accepting end components of a parity product and a strategy winning inside them ([PPFM §5.2]).
-
-    Attributes
-    ----------
-    target
-        (N,) bool: union of the accepting MECs; ``Pmax[phi] = Pmax[F target]``.
-    level
-        (N,) int: the even priority ``k`` whose accepting MEC the state is in (the smallest such), else -1.
-    component
-        (N,) int: that MEC, numbered over all levels, else -1.
-    choice
-        (N,) int: the row offset of the end-component action (stays in the MEC and moves one attractor
-        layer closer to its priority-``k`` states; any staying action on those states), else -1.
-    distance
-        (N,) int: the attractor layer (steps to a priority-``k`` state of the MEC), else -1.
-    """
-
-    target: np.ndarray
-    level: np.ndarray
-    component: np.ndarray
-    choice: np.ndarray
-    distance: np.ndarray
-
-
-def accepting_end_components(
-    P: sp.csr_matrix, row_start: np.ndarray, priority: np.ndarray
-) -> AcceptingEndComponents:
-    """Return the accepting end components for parity min even and their winning strategy ([PPFM §5.2]).
-
-    For each even ``k`` the MECs of the sub-MDP restricted to states of priority ``>= k`` (and to the
-    choices staying there) that contain a state of priority ``k``. Inside such a MEC the strategy uses only
-    choices that stay in it and, off the priority-``k`` states, one with a successor one step closer to
-    them: from every state the priority-``k`` states are then reached within ``|MEC|`` steps with positive
-    probability, hence infinitely often with probability 1, while no priority below ``k`` is ever seen.
-
-    Parameters
-    ----------
-    P, row_start
-        The product MDP (layout of :mod:`ltlplan.mdp.reachability`).
-    priority
-        (N,) int: the priority of each product state.
-
-    Returns
-    -------
-    AcceptingEndComponents
-    """
-    P = sp.csr_matrix(P)
-    row_start = np.asarray(row_start, dtype=np.int64)
-    priority = np.asarray(priority, dtype=np.int64)
-    n = priority.shape[0]
-    num_rows = int(row_start[-1])
-    row_state = _row_states(row_start)
-    entry_row = np.repeat(np.arange(num_rows), np.diff(P.indptr))
-    positive = P.data > 0
-
-    level = np.full(n, -1, dtype=np.int64)
-    component = np.full(n, -1, dtype=np.int64)
-    choice = np.full(n, -1, dtype=np.int64)
-    distance = np.full(n, -1, dtype=np.int64)
-    offset = 0
-    for k in np.unique(priority[priority % 2 == 0]):
-        inside = (priority >= k) & (level < 0)
-        mecs = maximal_end_components(P, row_start, states=inside, required=inside & (priority == k))
-        if mecs.count == 0:
-            continue
-        has_k = np.zeros(mecs.count, dtype=bool)
-        has_k[mecs.component[(mecs.component >= 0) & (priority == k)]] = True
-        accepted = (mecs.component >= 0) & has_k[np.maximum(mecs.component, 0)]
-        if not accepted.any():
-            continue
-        # States already accepted for a smaller k are excluded above: a MEC of a smaller level contains
-        # every end component of a larger level it meets, so no MEC found here is cut by that exclusion.
-        stays = mecs.stays & accepted[row_state]
-        used = positive & stays[entry_row]
-        src = row_state[entry_row[used]]
-        dst = P.indices[used]
-        reverse = sp.csr_matrix((np.ones(src.shape[0]), (dst, src)), shape=(n, n))
-        goals = np.flatnonzero(accepted & (priority == k))
-        dist = csgraph.dijkstra(reverse, directed=True, indices=goals, unweighted=True, min_only=True)
-        dist = np.where(np.isfinite(dist), dist, -1).astype(np.int64)
-        # A row is a good choice when it stays and, unless its state is a goal, has a successor one
-        # layer closer. Goals keep any staying row.
-        closer = used.copy()
-        closer[used] = dist[dst] == dist[src] - 1
-        good = stays & ((dist[row_state] == 0) | (np.bincount(entry_row[closer], minlength=num_rows) > 0))
-        # Any good row wins almost surely; among them take the least expected next layer (first on ties),
-        # so that the robot heads for the goals instead of dithering on a slow slip-driven descent.
-        score = np.where(good, P @ np.maximum(dist, 0).astype(float), np.inf)
-        best = np.minimum.reduceat(score, row_start[:-1])  # every state has a row (solvers' layout)
-        candidates = np.flatnonzero(good & (score == best[row_state]))
-        owner = row_state[candidates]
-        first = np.concatenate([[True], owner[1:] != owner[:-1]])  # rows are grouped by state, in order
-        chosen = np.full(n, -1, dtype=np.int64)
-        chosen[owner[first]] = candidates[first] - row_start[owner[first]]
-
-        level[accepted] = k
-        component[accepted] = mecs.component[accepted] + offset
-        choice[accepted] = chosen[accepted]
-        distance[accepted] = dist[accepted]
-        offset += mecs.count
-    target = level >= 0
-    if (choice[target] < 0).any() or (distance[target] < 0).any():  # pragma: no cover - MEC invariant
-        raise RuntimeError("an accepting end component without a strategy")
-    return AcceptingEndComponents(target=target, level=level, component=component, choice=choice,
-                                  distance=distance)
 
 
 def universal_memory(successors: np.ndarray, priority: np.ndarray) -> np.ndarray:
@@ -467,140 +401,41 @@ def solve_product(
                        epsilon=float(result.epsilon), seconds=seconds)
 
 
-def synthesize_ltl(mdp: GridMDP, formula: str, *, epsilon: float = 1e-6, method: str = "vi") -> Policy:
-    """Return a finite-memory policy maximizing the probability of an LTL ``formula`` ([PPFM §5.2]).
+def solve_ltl(mdp: GridMDP, automaton: ParityAutomaton, *, epsilon: float = 1e-6,
+              method: str = "vi") -> LTLSolution:
+    """Return ``Pmax[automaton]`` at every product state of ``mdp`` × ``automaton`` ([PPFM §5.2]).
 
-    The memory is the state of the complete deterministic parity automaton of ``formula``; it is updated on
-    the label of every visited cell, the start cell included ([spec §4]), exactly as
-    :meth:`ltlplan.mdp.policy.Policy.simulate` carries it. Values are computed for every cell as start
-    ([spec §6]), each within the reported ``epsilon``.
+    Builds the product (:func:`product_mdp`), marks the automaton states from which every run over the
+    map's letters accepts (:func:`universal_memory`) and solves (:func:`solve_product`).
+    :func:`ltlplan.mdp.policy.synthesize` assembles the :class:`~ltlplan.mdp.policy.Policy` from the result.
 
     Parameters
     ----------
     mdp
         The grid MDP ([PPFM §5.1]).
-    formula
-        LTL in Spot's syntax over the map's propositions.
-    epsilon
-        Absolute error bound asked for on every value ([spec §6]).
-    method
-        ``"vi"`` (sound iteration) or ``"lp"`` (the report's linear program, eq. 1).
+    automaton
+        A complete deterministic parity automaton over ``mdp.propositions``.
+    epsilon, method
+        Passed to :func:`ltlplan.mdp.reachability.max_reachability`.
 
     Returns
     -------
-    Policy
-        Arrays indexed ``[memory, cell]``. Pairs that no run from any start cell can reach have value NaN,
-        action ``-1`` and neither ``success`` nor ``failure`` set.
-
-    Raises
-    ------
-    InputError
-        On a syntax error or an unknown proposition (source ``"formula"``).
+    LTLSolution
 
     Examples
     --------
-    Bottom row goal1 | free | free, top row obstacles, start in the middle: one move left survives with
-    probability 0.8 / 0.9 (a slip up hits an obstacle, a slip down bounces back), then "down" stays put.
-
     >>> import numpy as np
+    >>> from ltlplan.automata import parity_automaton
     >>> from ltlplan.mdp.grid import grid_mdp_from_labels
-    >>> sets = [frozenset({"free"}), frozenset({"obstacle"}), frozenset({"goal1"})]
-    >>> mdp = grid_mdp_from_labels(np.array([[2, 1], [0, 1], [0, 1]]), sets, (1, 0))
-    >>> policy = synthesize_ltl(mdp, "G !obstacle & F G goal1")
-    >>> round(policy.probability, 6), policy.actions_grid()[1][0]
-    (0.888889, 'left')
+    >>> mdp = grid_mdp_from_labels(np.array([[0, 1]]), [frozenset({"a"}), frozenset({"b"})])
+    >>> solution = solve_ltl(mdp, parity_automaton("G F a & G F b", mdp.propositions))
+    >>> float(solution.values[solution.product.start[mdp.initial]])
+    1.0
     """
-    from ltlplan.mdp.policy import Policy
-
     t0 = time.perf_counter()
-    automaton = parity_automaton(formula, mdp.propositions)
-    successors = automaton.successors_for(mdp.label_sets)
-    product = build_product(mdp.transitions, mdp.label_index, successors, automaton.initial,
-                            priority=automaton.priority, num_actions=len(mdp.actions))
+    product = product_mdp(mdp, automaton)
     seconds = {"product": time.perf_counter() - t0}
+    successors = automaton.successors_for(mdp.label_sets)
     used_letters = np.unique(np.asarray(mdp.label_index))
     universal = universal_memory(successors[used_letters], automaton.priority)
-    solution = solve_product(product, universal=universal, epsilon=epsilon, method=method, seconds=seconds)
-    solution.reachability.check_precision(epsilon)
-
-    q, s = product.num_memory, product.num_cells
-    values = np.full((q, s), np.nan)
-    actions = np.full((q, s), -1, dtype=np.int64)
-    success = np.zeros((q, s), dtype=bool)
-    failure = np.zeros((q, s), dtype=bool)
-    values[product.memory, product.cell] = solution.values
-    actions[product.memory, product.cell] = solution.choice
-    success[product.memory, product.cell] = solution.success
-    failure[product.memory, product.cell] = solution.failure
-    initial = int(mdp.initial)
-    probability = float(solution.values[product.start[initial]])
-    stats = {
-        "method": method,
-        "iterations": solution.reachability.iterations,
-        "seconds": {**solution.seconds,
-                    **{f"solver_{k}": v for k, v in solution.reachability.seconds.items()}},
-        "automaton_states": automaton.num_states,
-        "priorities": sorted(int(p) for p in np.unique(automaton.priority)),
-        "product_states": product.num_states,
-        "product_choices": int(product.row_start[-1]),
-        "product_transitions": int(product.transitions.nnz),
-        "accepting_states": int(solution.accepting.target.sum()),
-        "accepting_components": int(solution.accepting.component.max()) + 1,
-    }
-    return Policy(
-        mdp=mdp,
-        formula=automaton.formula,
-        probability=probability,
-        epsilon=solution.epsilon,
-        memory_initial=int(automaton.initial),
-        memory_next=successors.T.copy(),
-        actions=actions,
-        values=values,
-        success=success,
-        failure=failure,
-        automaton_hoa=automaton.hoa,
-        stats=stats,
-    )
-
-
-def finite_memory_document(policy: Policy) -> dict:
-    """Return the finite-memory controller of ``policy`` as plain JSON data ([PPFM §5.2]; [spec §4, §7]).
-
-    Everything a robot needs to execute the policy without ltlplan (``docs/ltl_mdp.md``): grid arrays are
-    indexed ``[m][i][j]`` like [spec §7]'s ``[i][j]``, with one layer per memory state ``m``.
-
-    - start in cell ``(i, j)``: ``m = next_memory[initial_memory][label_index[i][j]]``;
-    - in cell ``(i, j)`` with memory ``m``: take ``actions[m][i][j]``; on entering cell ``(i2, j2)``,
-      ``m = next_memory[m][label_index[i2][j2]]``;
-    - ``null`` action: value 0 (``failure``) or the formula is already decided; inside an accepting end
-      component (``success``) the action is *not* null and the robot must keep following it.
-
-    Parameters
-    ----------
-    policy
-        A policy from :func:`synthesize_ltl` (or a memoryless reach-avoid one, ``M == 1``).
-
-    Returns
-    -------
-    dict
-        ``memory_states``, ``initial_memory``, ``label_sets`` (sorted names), ``label_index`` ([i][j]),
-        ``next_memory`` ([m][l]), ``actions`` ([m][i][j], name or null), ``values`` ([m][i][j], null where
-        the pair is unreachable), ``success``, ``failure`` ([m][i][j] bool), ``automaton_hoa``.
-    """
-    mdp = policy.mdp
-    shape = (-1, *mdp.shape)
-    names = np.array([*mdp.actions, None], dtype=object)
-    actions = np.asarray(policy.actions)
-    values = np.asarray(policy.values, dtype=float).reshape(shape).tolist()
-    return {
-        "memory_states": int(actions.shape[0]),
-        "initial_memory": int(policy.memory_initial),
-        "label_sets": [sorted(ls) for ls in mdp.label_sets],
-        "label_index": np.asarray(mdp.label_index).reshape(mdp.shape).tolist(),
-        "next_memory": np.asarray(policy.memory_next).tolist(),
-        "actions": names[np.where(actions < 0, len(mdp.actions), actions)].reshape(shape).tolist(),
-        "values": [[[None if math.isnan(v) else v for v in row] for row in layer] for layer in values],
-        "success": np.asarray(policy.success).reshape(shape).tolist(),
-        "failure": np.asarray(policy.failure).reshape(shape).tolist(),
-        "automaton_hoa": policy.automaton_hoa,
-    }
+    return solve_product(product, universal=universal, epsilon=epsilon, method=method, seconds=seconds)

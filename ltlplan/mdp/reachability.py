@@ -30,7 +30,15 @@ Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long f
    every maybe-state of the *original* MDP; by Knaster–Tarski the least fixpoint ``Pmax`` is below every such
    ``u``.
 5. If ``(u - l) / 2`` exceeds ``epsilon`` anywhere, both are refined by Bellman sweeps on the quotient (each
-   sweep keeps them sound) until it does not.
+   sweep keeps them sound) until it does not. Where floating point cannot get there (an ``epsilon`` near
+   the rounding of the values), ``ReachabilityResult.epsilon`` is the larger bound actually certified;
+   it is never smaller than what the checks above established.
+
+The maximal end components of step 2 come from :mod:`ltlplan.mdp.end_components`, which argues the
+decomposition's correctness. This module stays one file of about 900 lines because its parts are one
+argument: the qualitative precomputation, the quotient, the solve and the two certificates share the
+private index structures (``_Structure``, ``_Sub``, ``_Quotient``) and are only sound together; splitting
+them would export those internals without making any part usable alone.
 """
 
 from __future__ import annotations
@@ -44,9 +52,17 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as sla
 
 from ltlplan.errors import InputError
+from ltlplan.mdp.end_components import maximal_end_components, row_states
+from ltlplan.ragged import csr_row_entries, ranges
 
 _MARGIN = 1e-13        # slack demanded of every checked inequality: far above the rounding of a short sum
 _IMPROVE_TOL = 1e-13   # policy iteration switches a choice only for a gain above this
+
+#: Peak bytes per transition of building a grid MDP and solving it (CSR matrix, labels, this solver's index
+#: structures, sub-MDP, quotient and LU factors), measured as the peak resident memory of
+#: ``grid_mdp_from_labels`` + ``synthesize`` on random 15 %-obstacle maps: 154 B at 200 x 200, 100 B at
+#: 500 x 500 (the fixed overheads amortize). The size checks of [spec §10] use this, with headroom.
+BYTES_PER_TRANSITION = 160
 
 
 @dataclass
@@ -64,7 +80,8 @@ class ReachabilityResult:
         (S,) int: the chosen row *offset* within the state's row group (row ``row_start[s] + choice[s]``),
         ``-1`` where no choice matters (``prob0``, target and avoid states).
     epsilon
-        The bound actually guaranteed on ``|Pmax - values|`` (at most the one asked for).
+        The bound actually guaranteed on ``|Pmax - values|``: at most the one asked for unless floating point
+        (or ``max_sweeps``) stopped the refinement short, and then the larger bound achieved, never less.
     iterations
         Number of policy-iteration steps (``"vi"``) or Bellman sweeps (``"interval"``) made.
     seconds
@@ -90,18 +107,12 @@ class ReachabilityResult:
     method: str = "vi"
     policy_lower: np.ndarray | None = None
 
-    def check_precision(self, epsilon: float) -> None:
-        """Raise RuntimeError unless the values are within ``epsilon`` and the policy attains them (§6).
-
-        The solver only falls short when its sweep budget runs out, or when floating point cannot certify
-        the chosen policy (probabilities far below 1e-16); a reported number must never hide that.
-        """
-        if not self.epsilon <= epsilon:
-            raise RuntimeError(f"could only certify the values within {self.epsilon:.3g}, "
-                               f"not the {epsilon:.3g} asked for")
-        if not self.policy_gap <= epsilon:
-            raise RuntimeError("the policy is only certified to attain the values within "
-                               f"{self.policy_gap:.3g}, not the {epsilon:.3g} asked for")
+    @property
+    def certified_epsilon(self) -> float:
+        """The bound certified for both claims ([spec §6]): every value is within it of Pmax, and the policy
+        ``choice`` attains every value within it. At least ``epsilon``; larger only where floating point
+        cannot certify the chosen policy (probabilities far below 1e-16)."""
+        return max(float(self.epsilon), self.policy_gap)
 
     @property
     def policy_gap(self) -> float:
@@ -123,16 +134,6 @@ class ReachabilityResult:
 # Structure shared by the graph algorithms
 
 
-def _ranges(starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
-    """Concatenate ``arange(starts[k], stops[k])`` for all k, vectorized."""
-    lengths = stops - starts
-    total = int(lengths.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
-    return offsets + np.arange(total)
-
-
 class _Structure:
     """Index arrays of one MDP, computed once and shared by Prob0, Prob1 and policy extraction."""
 
@@ -142,7 +143,7 @@ class _Structure:
         self.S = row_start.size - 1
         self.R = P.shape[0]
         self.nnz = P.nnz
-        self.row_state = np.repeat(np.arange(self.S), np.diff(row_start))
+        self.row_state = row_states(row_start)
         # CSC view with the CSR entry number of every entry, to delete the entries of rows in place.
         ids = sp.csr_matrix((np.arange(self.nnz, dtype=np.int64), P.indices, P.indptr), shape=P.shape).tocsc()
         self.csc_indptr = ids.indptr.astype(np.int64)
@@ -151,17 +152,20 @@ class _Structure:
         self.csr_to_csc[ids.data] = np.arange(self.nnz)
         self.csc_to_csr = ids.data
         self.rev_state = self.row_state[self.csc_rows]   # state owning each CSC entry
+        # Edge weights of every search graph (csgraph wants some): one array, sliced, instead of a fresh
+        # 100 MB of ones per graph on the 1000 x 1000 benchmark.
+        self.ones = np.ones(self.nnz + self.S)
 
     def entries_of_rows(self, rows: np.ndarray) -> np.ndarray:
         """CSR entry numbers of the given rows."""
-        return _ranges(self.P.indptr[rows], self.P.indptr[rows + 1])
+        return csr_row_entries(self.P, rows)[1]
 
     def rows_of_states(self, states: np.ndarray) -> np.ndarray:
-        return _ranges(self.row_start[states], self.row_start[states + 1])
+        return ranges(self.row_start[states], np.diff(self.row_start)[states])[1]
 
     def rows_into(self, states: np.ndarray) -> np.ndarray:
         """Rows with positive probability of moving to one of ``states`` (each once, sorted)."""
-        rows = self.csc_rows[_ranges(self.csc_indptr[states], self.csc_indptr[states + 1])]
+        rows = self.csc_rows[ranges(self.csc_indptr[states], np.diff(self.csc_indptr)[states])[1]]
         if rows.size * 64 > self.R:
             # A bitmap beats sorting once the rows are a sizeable part of all rows.
             mark = np.zeros(self.R, dtype=bool)
@@ -185,7 +189,7 @@ class _ReverseGraph:
         self.indices = np.concatenate([st.rev_state, seed_idx]).astype(np.int32)
         n_entries = self.indices.size
         self.indptr = np.concatenate([st.csc_indptr, [n_entries, n_entries]]).astype(np.int32)
-        self.data = np.ones(n_entries)
+        self.data = st.ones[:n_entries]
         self.alive_rows = np.ones(st.R, dtype=bool)
 
     def delete_rows(self, rows: np.ndarray) -> None:
@@ -249,7 +253,7 @@ def _attractor_rank(st: _Structure, graph: _ReverseGraph) -> np.ndarray:
     by a 0.8 intended move, and the runs of such a policy dawdle.
     """
     S = st.S
-    likely = st.P.data[st.csc_to_csr] >= 0.5
+    likely = (st.P.data >= 0.5)[st.csc_to_csr]   # gather bytes, not floats: same mask, less traffic
     strong = graph.indices.copy()
     strong[: likely.size][~likely] = graph.dead
     reached1, _ = graph.search(strong)
@@ -257,9 +261,10 @@ def _attractor_rank(st: _Structure, graph: _ReverseGraph) -> np.ndarray:
     top = int(depth1.max(initial=0))
     seeds = np.flatnonzero(reached1)
     n_entries = st.nnz
-    indices = np.concatenate([graph.indices[:n_entries], seeds]).astype(np.int32)
-    indptr = np.concatenate([st.csc_indptr, [n_entries + seeds.size, n_entries + seeds.size]])
-    G = sp.csr_matrix((np.ones(indices.size), indices, indptr.astype(np.int64)), shape=(S + 2, S + 2))
+    indices = np.concatenate([graph.indices[:n_entries], seeds.astype(np.int32)])
+    indptr = np.concatenate([graph.indptr[:-2], [n_entries + seeds.size] * 2]).astype(np.int32)
+    # int32 indices and indptr, as csgraph wants them: int64 ones would be converted back (two copies).
+    G = sp.csr_matrix((st.ones[: indices.size], indices, indptr), shape=(S + 2, S + 2))
     order, pred = csgraph.breadth_first_order(G, S, directed=True, return_predecessors=True)
     depth2 = _bfs_depth(order, pred, S)
     return np.where(reached1, depth1, np.where(depth2 >= 0, top + depth2, -1))
@@ -271,7 +276,7 @@ def _progress_rows(st: _Structure, alive_rows: np.ndarray, states: np.ndarray,
     layer = layer.astype(np.int32)
     own = np.repeat(layer[st.row_state], np.diff(st.P.indptr))
     gain = np.where(layer[st.P.indices] < own, st.P.data, 0.0)
-    score = np.add.reduceat(gain, st.P.indptr[:-1]) if st.R else np.zeros(0)
+    score = _row_sums(st.P, gain)
     score[~alive_rows] = -1.0
     best, row = _group_argmax(score, st.row_start)
     return np.where(best[states] > 0, row[states], -1)
@@ -279,6 +284,16 @@ def _progress_rows(st: _Structure, alive_rows: np.ndarray, states: np.ndarray,
 
 # ----------------------------------------------------------------------------------------------------------
 # Qualitative precomputation
+
+
+def _row_sums(P: sp.csr_matrix, values: np.ndarray) -> np.ndarray:
+    """Per row of ``P``, the sum of ``values`` over its entries (CSR order).
+
+    A sparse product with ones: scipy's loop adds each row's entries in order, starting from 0, at a
+    quarter of the time of ``np.add.reduceat`` on the 1000 x 1000 benchmark; on rows of fewer than nine
+    entries (every grid and product row) the two sums are bit-identical.
+    """
+    return sp.csr_matrix((values, P.indices, P.indptr), shape=P.shape) @ np.ones(P.shape[1])
 
 
 def _prepare(P, row_start, target, avoid):
@@ -299,7 +314,7 @@ def _prepare(P, row_start, target, avoid):
         P.eliminate_zeros()
     if np.any(np.diff(P.indptr) == 0):
         raise InputError(f"row {int(np.argmin(np.diff(P.indptr)))} of P has no successor", source="mdp")
-    row_sums = np.add.reduceat(P.data, P.indptr[:-1]) if P.nnz else np.zeros(0)
+    row_sums = _row_sums(P, P.data)
     if row_sums.size and np.max(np.abs(row_sums - 1.0)) > 1e-9:
         bad = int(np.argmax(np.abs(row_sums - 1.0)))
         raise InputError(f"row {bad} of P sums to {row_sums[bad]!r}, not 1", source="mdp")
@@ -313,17 +328,24 @@ def _prepare(P, row_start, target, avoid):
     return P, row_start, target, avoid & ~target
 
 
-def _prob0(st: _Structure, target: np.ndarray, avoid: np.ndarray) -> np.ndarray:
-    graph = _ReverseGraph(st, target)
+def _prob0(st: _Structure, target: np.ndarray, avoid: np.ndarray,
+           graph: _ReverseGraph | None = None) -> np.ndarray:
+    """Q^no: one backward search from the targets. Given ``graph``, the search runs on it and leaves it
+    ready for :func:`_prob1` (the same reverse graph serves both: one graph for the precomputation)."""
+    graph = _ReverseGraph(st, target) if graph is None else graph
     graph.delete_rows(st.rows_of_states(np.flatnonzero(avoid | target)))
     reached, _ = graph.search()
     return ~reached
 
 
-def _prob1(st: _Structure, target: np.ndarray, avoid: np.ndarray, prob0: np.ndarray):
+def _prob1(st: _Structure, target: np.ndarray, avoid: np.ndarray, prob0: np.ndarray,
+           graph: _ReverseGraph | None = None):
     """Prob1E nested fixpoint; returns (prob1 mask, chosen row per state (-1 none), outer iterations,
-    seconds spent choosing the rows)."""
-    graph = _ReverseGraph(st, target)
+    seconds spent choosing the rows).
+
+    ``graph`` may be the one :func:`_prob0` searched (rows of target and avoid states deleted): deleting
+    a row twice is a no-op, so the graph below is the same either way, and so are the results."""
+    graph = _ReverseGraph(st, target) if graph is None else graph
     graph.delete_rows(st.rows_of_states(np.flatnonzero(avoid | target | prob0)))
     X = ~prob0
     open_rows = np.bincount(st.row_state[graph.alive_rows], minlength=st.S)
@@ -411,7 +433,8 @@ def max_reach_prob1(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray,
     """
     P, row_start, target, avoid = _prepare(P, row_start, target, avoid)
     st = _Structure(P, row_start)
-    return _prob1(st, target, avoid, _prob0(st, target, avoid))[0]
+    graph = _ReverseGraph(st, target)
+    return _prob1(st, target, avoid, _prob0(st, target, avoid, graph), graph)[0]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -449,154 +472,6 @@ def _sub_mdp(st: _Structure, maybe: np.ndarray, yes: np.ndarray) -> _Sub:
                        np.concatenate([[0], np.cumsum(np.add.reduceat(inside.astype(np.int64), starts))])),
                       shape=(rows.size, n))
     return _Sub(states, rows, group, A, b, exits, np.repeat(np.arange(n), counts))
-
-
-@dataclass(frozen=True, eq=False)
-class EndComponents:
-    """Maximal end components of an MDP (or of a sub-MDP), [PPFM §5.2].
-
-    Attributes
-    ----------
-    component
-        (N,) int: the MEC of each state, numbered ``0 .. count - 1``; ``-1`` for states in none.
-    stays
-        (R,) bool: the choices (rows) of MEC states whose every successor lies in the same MEC. These are
-        exactly the choices an end-component strategy may use.
-    count
-        Number of MECs.
-    rounds
-        Number of SCC rounds until the fixpoint.
-    """
-
-    component: np.ndarray
-    stays: np.ndarray
-    count: int
-    rounds: int
-
-
-def _row_states(row_start: np.ndarray) -> np.ndarray:
-    return np.repeat(np.arange(row_start.shape[0] - 1), np.diff(row_start))
-
-
-def maximal_end_components(
-    P: sp.csr_matrix,
-    row_start: np.ndarray,
-    states: np.ndarray | None = None,
-    choices: np.ndarray | None = None,
-    required: np.ndarray | None = None,
-) -> EndComponents:
-    """Return the maximal end components of the sub-MDP on ``states`` using ``choices`` ([PPFM §5.2]).
-
-    The classical fixpoint (Baier & Katoen, ch. 10), vectorized per round: take the strongly connected
-    components of the graph of the remaining choices
-    (``scipy.sparse.csgraph.connected_components(connection="strong")``), drop every choice with a
-    successor outside its own SCC, drop states with no choice left, and repeat until nothing changes.
-    Two refinements keep the number of rounds small: a state's loss of its last choice is propagated
-    backwards at once (through a reverse index of the entries, one vectorized layer at a time), and an SCC
-    that loses no choice in a round is a MEC already (every MEC lies inside one SCC of every round), so it
-    is settled and leaves the search.
-
-    Parameters
-    ----------
-    P, row_start
-        The MDP in the layout of :mod:`ltlplan.mdp.reachability` (any number of rows per state).
-    states
-        (N,) bool: the sub-MDP's states (default: all). A choice with a successor outside is never used.
-    choices
-        (R,) bool: the choices allowed at all (default: all).
-    required
-        (N,) bool or None: return only the MECs that contain a required state. SCCs without one are
-        dropped as soon as they appear, which leaves the other MECs unchanged (each MEC lies inside one SCC
-        of every round) and saves the rounds spent refining components nobody asked for.
-
-    Returns
-    -------
-    EndComponents
-    """
-    P = sp.csr_matrix(P)
-    row_start = np.asarray(row_start, dtype=np.int64)
-    n = row_start.shape[0] - 1
-    num_rows = int(row_start[-1])
-    states = np.ones(n, dtype=bool) if states is None else np.asarray(states, dtype=bool)
-    choices = np.ones(num_rows, dtype=bool) if choices is None else np.asarray(choices, dtype=bool)
-    required = None if required is None else np.asarray(required, dtype=bool)
-
-    row_state = _row_states(row_start)
-    entry_row = np.repeat(np.arange(num_rows), np.diff(P.indptr))
-    positive = P.data > 0
-    entry_row, entry_dst = entry_row[positive], P.indices[positive]
-
-    alive = choices & states[row_state]
-    alive[entry_row[~states[entry_dst]]] = False
-    keep = alive[entry_row]
-    entry_row, entry_dst = entry_row[keep], entry_dst[keep]
-    count = np.bincount(row_state[alive], minlength=n)
-    # Rows entering each state: when a state loses its last choice, every choice that can reach it dies.
-    into = sp.csr_matrix((np.ones(entry_row.shape[0], dtype=np.int8), (entry_dst, entry_row)),
-                         shape=(n, num_rows))
-
-    stamp = np.zeros(num_rows, dtype=np.int64)
-
-    def kill(rows: np.ndarray) -> None:
-        """Remove ``rows`` and, layer by layer, every choice that can reach a state left without one."""
-        while rows.size:
-            rows = rows[alive[rows]]
-            # Keep one copy of each row: the last write to ``stamp`` wins (no sort, no hash).
-            stamp[rows] = np.arange(rows.shape[0])
-            rows = rows[stamp[rows] == np.arange(rows.shape[0])]
-            alive[rows] = False
-            lost = np.bincount(row_state[rows], minlength=n)
-            count[:] -= lost
-            emptied = np.flatnonzero((count == 0) & (lost > 0))
-            rows = into[emptied].indices if emptied.size else rows[:0]
-
-    kill(into[np.flatnonzero(count == 0)].indices)
-
-    component = np.full(n, -1, dtype=np.int64)
-    stays = np.zeros(num_rows, dtype=bool)
-    found = 0
-    rounds = 0
-    while alive.any():
-        rounds += 1
-        keep = alive[entry_row]
-        entry_row, entry_dst = entry_row[keep], entry_dst[keep]
-        entry_src = row_state[entry_row]
-        # Rows of P are grouped by state, so the graph's CSR is the kept entries in order. csgraph needs it
-        # canonical (scipy 1.17's strong components do not terminate on repeated column indices).
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(entry_src, minlength=n))])
-        graph = sp.csr_matrix((np.ones(entry_dst.shape[0]), entry_dst.copy(), indptr), shape=(n, n))
-        graph.sum_duplicates()  # in place, hence the copy
-        num_scc, scc = csgraph.connected_components(graph, directed=True, connection="strong")
-        live = count > 0
-        scc = np.where(live, scc, -1)
-        doomed = np.zeros(num_rows, dtype=bool)
-        if required is not None:
-            wanted = np.zeros(num_scc + 1, dtype=bool)
-            wanted[scc[required & live]] = True
-            doomed |= alive & ~wanted[scc[row_state]]
-        leaving = entry_row[scc[entry_dst] != scc[entry_src]]
-        doomed[leaving] = True
-        doomed &= alive
-        # An SCC that loses no choice is an end component, and maximal: every MEC lies inside one SCC of
-        # every round. It is settled now and leaves the search; the rest is peeled and decomposed again.
-        broken = np.zeros(num_scc + 1, dtype=bool)
-        broken[scc[row_state[doomed]]] = True
-        settled = live & ~broken[scc]
-        if settled.any():
-            present = np.zeros(num_scc + 1, dtype=bool)
-            present[scc[settled]] = True
-            component[settled] = found + (np.cumsum(present) - 1)[scc[settled]]
-            found += int(present.sum())
-            settled_rows = alive & settled[row_state]
-            stays |= settled_rows
-            alive[settled_rows] = False
-            count[settled] = 0
-            doomed[into[np.flatnonzero(settled)].indices] = True
-            doomed &= alive
-        kill(np.flatnonzero(doomed))
-
-    count = found
-    return EndComponents(component=component, stays=stays, count=count, rounds=rounds)
 
 
 def _end_components(sub: _Sub):
@@ -972,7 +847,7 @@ def max_reachability(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray
     if method not in ("vi", "lp", "interval"):
         raise InputError(f"unknown method {method!r} (use 'vi', 'lp' or 'interval')", source="method")
     if not (isinstance(epsilon, (int, float, np.floating)) and 0.0 < float(epsilon) <= 0.5):
-        raise InputError(f"epsilon must be in (0, 0.5], got {epsilon!r}", source="--epsilon")
+        raise InputError(f"epsilon must be in (0, 0.5], got {epsilon!r}", source="epsilon")
     epsilon = float(epsilon)
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -980,10 +855,11 @@ def max_reachability(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray
     st = _Structure(P, row_start)
     t1 = time.perf_counter()
     seconds["structure"] = t1 - t0
-    prob0 = _prob0(st, target, avoid)
+    graph = _ReverseGraph(st, target)
+    prob0 = _prob0(st, target, avoid, graph)
     t2 = time.perf_counter()
     seconds["prob0"] = t2 - t1
-    prob1, prob1_rows, _, policy_seconds = _prob1(st, target, avoid, prob0)
+    prob1, prob1_rows, _, policy_seconds = _prob1(st, target, avoid, prob0, graph)
     t3 = time.perf_counter()
     seconds["prob1"] = t3 - t2 - policy_seconds
     seconds["prob1_policy"] = policy_seconds

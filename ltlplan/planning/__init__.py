@@ -2,7 +2,8 @@
 
 * :mod:`~ltlplan.planning.product` — the product graph and the certified branch-and-bound lasso search;
 * :mod:`~ltlplan.planning.plan` — :class:`Plan`: the result, its independent ``verify()``, JSON, plot;
-* :mod:`~ltlplan.planning.planner` — :func:`plan`, the verb that runs the whole flow.
+* :mod:`~ltlplan.planning.planner` — :func:`plan`, the verb that runs the whole flow;
+* :mod:`~ltlplan.planning.anytime` — :func:`plan_until_found`, the roadmap grown until a plan exists.
 """
 
 from ltlplan._lazy import lazy_exports
@@ -10,6 +11,8 @@ from ltlplan._lazy import lazy_exports
 __getattr__, __dir__ = lazy_exports(__name__, {
     "Plan": "ltlplan.planning.plan",
     "plan": "ltlplan.planning.planner",
+    "plan_until_found": "ltlplan.planning.anytime",
     "ProductGraph": "ltlplan.planning.product",
     "cheapest_lasso": "ltlplan.planning.product",
+    "waypoints_yaml": "ltlplan.planning.waypoints",
 })

@@ -4,10 +4,18 @@ A plan is a lasso of the roadmap T: ``prefix_states`` (starting at vertex 0) fol
 repeated forever. :meth:`Plan.verify` re-checks it from first principles, sharing no code with the search:
 the edges against T, the segments against the continuous map, the cost against the walked length, and
 the word against the formula with Spot's own word acceptance.
+
+For a car-like robot ([spec §9]) the vertices are poses and each step is a Dubins or Reeds–Shepp path.
+``verify`` then re-checks every step twice against the map: with the closed-form rule along the curve
+(:func:`ltlplan.motion.curves.simple_along_curves`) and with OMPL's own ``interpolate``, densely (spacing
+ρ/100), which shares no code with our paths; the cost and the radius are re-checked with OMPL's
+``distance``. The JSON adds the poses and a dense polyline of every step (spacing ≤ ρ/20, its first and last
+rows exactly the step's poses), so that any tool can re-check the curves.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -18,6 +26,8 @@ from ltlplan.roadmap.transys import TransitionSystem
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+
+    from ltlplan.motion.base import MotionModel
 
 
 class PlanVerificationError(AssertionError):
@@ -37,7 +47,9 @@ class PlanCheck:
     passed
         Name of each check that ran and whether it passed: ``structure`` (lasso shape, [spec §4]),
         ``edges`` (every step is an edge of T), ``labels`` (T's labels agree with the map), ``simple``
-        (every segment is simple in the map, [spec §2]), ``radius`` (no segment longer than r), ``cost``
+        (every segment is simple in the map, [spec §2]), ``raster`` (on a map from an occupancy grid, no
+        segment brings the disk robot onto an obstacle pixel, [spec §8]), ``radius`` (no segment longer
+        than r), ``cost``
         (the reported cost is the walked length) and ``accepted`` (Spot accepts the lasso's word).
     failures
         One message per failed check, naming the offending step.
@@ -122,13 +134,36 @@ class Plan:
 
     @property
     def prefix(self) -> np.ndarray:
-        """(len(prefix_states), n) coordinates of the prefix."""
-        return self.transition_system.points[self.prefix_states]
+        """(len(prefix_states), n) coordinates of the prefix (a pose's x, y)."""
+        return self.transition_system.positions[self.prefix_states]
 
     @property
     def cycle(self) -> np.ndarray:
-        """(len(cycle_states), n) coordinates of the cycle."""
-        return self.transition_system.points[self.cycle_states]
+        """(len(cycle_states), n) coordinates of the cycle (a pose's x, y)."""
+        return self.transition_system.positions[self.cycle_states]
+
+    @property
+    def robot(self) -> MotionModel | None:
+        """The car-like motion model of the roadmap, None for the point robot."""
+        return self.transition_system.robot
+
+    def step_paths(self, spacing: float | None = None) -> list[np.ndarray]:
+        """Return every walked step (:meth:`walked_steps`) as a dense polyline of states.
+
+        Poses (x, y, θ) along the Dubins / Reeds–Shepp path for a car (default spacing ρ/20), points
+        along the segment for the point robot (default: the end points only); the first and last rows are
+        exactly the step's states.
+        """
+        ts = self.transition_system
+        steps = self.walked_steps()
+        robot = ts.robot
+        if robot is None:
+            from ltlplan.motion.point import PointRobot
+
+            gap = np.inf if spacing is None else spacing
+            return PointRobot().sample_paths(ts.points[steps[:, 0]], ts.points[steps[:, 1]], gap)
+        gap = float(robot.turning_radius or 1.0) / 20.0 if spacing is None else spacing
+        return robot.sample_paths(ts.points[steps[:, 0]], ts.points[steps[:, 1]], gap)
 
     def walked_steps(self) -> np.ndarray:
         """Return the (k, 2) vertex pairs walked once, in order: prefix, into the cycle, cycle, closing."""
@@ -170,7 +205,11 @@ class Plan:
         prefix = np.asarray(self.prefix_states, dtype=np.int64)
         cycle = np.asarray(self.cycle_states, dtype=np.int64)
         record("structure", _structure_problem(self.found, prefix, cycle, self.cost, ts.num_states))
-        if self.found and passed["structure"]:
+        if self.found and passed["structure"] and ts.robot is not None:
+            labels = self._verify_curves(record, skipped)
+            accepted = accepts_lasso(self.formula, labels[:len(prefix)], labels[len(prefix):])
+            record("accepted", None if accepted else "Spot rejects the word prefix (cycle)^ω")
+        elif self.found and passed["structure"]:
             steps = self.walked_steps()
             record("edges", _edge_problem(ts, steps))
             starts, ends = ts.points[steps[:, 0]], ts.points[steps[:, 1]]
@@ -191,6 +230,12 @@ class Plan:
                 bad = np.flatnonzero(~simple)
                 record("simple", None if not len(bad) else
                        f"step {bad[0]} ({steps[bad[0], 0]} -> {steps[bad[0], 1]}) is not a simple edge")
+                if region_map.raster is not None:
+                    # A map from an occupancy grid ([spec §8]): re-check against the pixels themselves.
+                    hits = np.flatnonzero(region_map.raster.collisions(starts, ends))
+                    record("raster", None if not len(hits) else
+                           f"step {hits[0]} ({steps[hits[0], 0]} -> {steps[hits[0], 1]}) brings the robot "
+                           f"within robot_radius {region_map.raster.radius:g} of an obstacle cell")
             radius = self.radius if self.radius is not None else ts.stats.get("radius")
             if radius is None:
                 skipped.append("radius: radius unknown")
@@ -202,7 +247,8 @@ class Plan:
                 record("radius", None if not len(long) else
                        f"step {long[0]} has length {canonical[long[0]]:.6g} > r = {radius:.6g}")
             walked = float(lengths.sum())
-            record("cost", None if abs(walked - float(self.cost)) <= 1e-9 * max(1.0, walked) else
+            cost = float(self.cost or 0.0)  # the structure check has made sure it is a number
+            record("cost", None if abs(walked - cost) <= 1e-9 * max(1.0, walked) else
                    f"reported {self.cost!r} but the walk is {walked!r} long")
             accepted = accepts_lasso(self.formula, labels[:len(prefix)], labels[len(prefix):])
             record("accepted", None if accepted else "Spot rejects the word prefix (cycle)^ω")
@@ -211,16 +257,74 @@ class Plan:
             raise PlanVerificationError(check)
         return check
 
+    def _verify_curves(self, record: Callable[[str, str | None], None], skipped: list[str]) -> list:
+        """The checks of :meth:`verify` for a car-like robot; returns the labels of the walked vertices."""
+        from ltlplan.roadmap.prm import ompl_interpolate, ompl_path_lengths  # OMPL's own paths
+
+        ts = self.transition_system
+        robot = ts.robot
+        assert robot is not None and robot.turning_radius is not None
+        rho = float(robot.turning_radius)
+        kind = robot.space(ts.region_map).kind if ts.region_map is not None else robot.name.replace("-", "_")
+        steps = self.walked_steps()
+        walk = np.concatenate([self.prefix_states, self.cycle_states]).astype(np.int64)
+        record("edges", _edge_problem(ts, steps))
+        starts, ends = ts.points[steps[:, 0]], ts.points[steps[:, 1]]
+        ompl_lengths = ompl_path_lengths(kind, rho, starts, ends)
+        region_map = ts.region_map
+        in_t = [ts.label_sets[k] for k in ts.label_index[walk]]
+        if region_map is None:
+            skipped.extend(["labels: no region map", "simple: no region map", "ompl_path: no region map"])
+            labels = in_t
+        else:
+            labels = region_map.label(ts.positions[walk])
+            wrong = [i for i, (a, b) in enumerate(zip(labels, in_t, strict=True)) if a != b]
+            record("labels", None if not wrong else
+                   f"vertex {walk[wrong[0]]} is labelled {sorted(in_t[wrong[0]])} in T but "
+                   f"{sorted(labels[wrong[0]])} in the map")
+            simple = robot.edge_mask(region_map, starts, ends, np.inf)
+            bad = np.flatnonzero(~simple)
+            record("simple", None if not len(bad) else
+                   f"step {bad[0]} ({steps[bad[0], 0]} -> {steps[bad[0], 1]}) is not simple along its curve")
+            record("ompl_path", _dense_ompl_problem(region_map, kind, rho, starts, ends, ompl_lengths, steps,
+                                                    ompl_interpolate))
+            if region_map.raster is not None:
+                # A map from an occupancy grid ([spec §8]): the disk along each step's dense polyline.
+                lines = self.step_paths(rho / 100.0)
+                hits = [k for k, line in enumerate(lines)
+                        if region_map.raster.collisions(line[:-1, :2], line[1:, :2]).any()]
+                record("raster", None if not hits else
+                       f"step {hits[0]} ({steps[hits[0], 0]} -> {steps[hits[0], 1]}) brings the robot "
+                       f"within robot_radius {region_map.raster.radius:g} of an obstacle cell")
+        radius = self.radius if self.radius is not None else ts.stats.get("radius")
+        if radius is None:
+            skipped.append("radius: radius unknown")
+        else:
+            ours = robot.distance(starts, ends)  # the roadmap's own arithmetic decided "<= r"
+            long = np.flatnonzero((ours > radius) | (ompl_lengths > radius * (1 + 1e-9)))
+            record("radius", None if not len(long) else
+                   f"step {long[0]} has length {ompl_lengths[long[0]]:.6g} > r = {radius:.6g}")
+        walked = float(ompl_lengths.sum())
+        cost = float(self.cost or 0.0)
+        record("cost", None if abs(walked - cost) <= 1e-9 * max(1.0, walked) else
+               f"reported {self.cost!r} but OMPL's paths are {walked!r} long")
+        if robot.name == "dubins":
+            paths = robot.paths(starts, ends)  # type: ignore[attr-defined]
+            record("forward", "a Dubins step drives in reverse" if paths.reverses.any() else None)
+        return labels
+
     def to_json_dict(self) -> dict:
         """Return the ``plan --json`` object of [spec §7].
 
         ``found``, ``formula``, ``cost`` (null when not found), ``prefix_states``, ``cycle_states``,
         ``prefix``, ``cycle`` (coordinates), ``roadmap`` (:meth:`TransitionSystem.to_json_dict`) and
         ``stats``: samples, radius, seed, sampler, seconds per stage, and the search's optimal, lower_bound
-        (null when infinite), automaton and product sizes.
+        (null when infinite), automaton and product sizes. For a car-like robot ([spec §9]) also ``robot``
+        and ``turning_radius`` in ``stats``, and the pose fields of :meth:`_pose_fields`; ``prefix`` and
+        ``cycle`` then hold the positions (x, y) and ``roadmap.points`` the poses.
         """
         lower = self.lower_bound if np.isfinite(self.lower_bound) else None
-        return {
+        out = {
             "found": bool(self.found),
             "formula": self.formula,
             "cost": float(self.cost) if self.found and self.cost is not None else None,
@@ -240,7 +344,32 @@ class Plan:
                 "automaton_states": int(self.automaton_states),
                 "product_states": int(self.product_states),
                 "product_edges": int(self.product_edges),
+                # The anytime planner's account (ltlplan.planning.anytime), when it built the roadmap.
+                **({"until_found": dict(self.transition_system.stats["until_found"])}
+                   if "until_found" in self.transition_system.stats else {}),
             },
+        }
+        robot = self.transition_system.robot
+        if robot is not None:
+            out["stats"].update(robot.describe())
+            out.update(self._pose_fields())
+        return out
+
+    def _pose_fields(self) -> dict:
+        """The [spec §9] fields: ``prefix_poses``, ``cycle_poses``, ``prefix_paths``, ``cycle_paths``.
+
+        ``prefix_paths[k]`` runs from ``prefix_poses[k]`` to the next pose (the last one into
+        ``cycle_poses[0]``); ``cycle_paths[k]`` from ``cycle_poses[k]`` to the next (the last one closing
+        the cycle). Each is a list of [x, y, θ] at spacing ≤ ρ/20 whose first and last rows are the poses.
+        """
+        points = self.transition_system.points
+        paths = [p.tolist() for p in self.step_paths()] if self.found else []
+        k = len(self.prefix_states)
+        return {
+            "prefix_poses": points[self.prefix_states].tolist(),
+            "cycle_poses": points[self.cycle_states].tolist(),
+            "prefix_paths": paths[:k],
+            "cycle_paths": paths[k:],
         }
 
     def plot(self, ax: Axes | None = None, **kwargs) -> Axes:
@@ -271,10 +400,34 @@ def _structure_problem(found: bool, prefix: np.ndarray, cycle: np.ndarray, cost:
     return None
 
 
+def _dense_ompl_problem(region_map, kind: str, rho: float, starts: np.ndarray, ends: np.ndarray,
+                        lengths: np.ndarray, steps: np.ndarray, interpolate: Callable) -> str | None:
+    """Re-check every step along OMPL's own interpolation, densely (spacing ρ/100): the poses stay in D
+    and their regions read R1 … R1 R2 … R2 ([spec §2, §9]). Independent of our closed-form paths."""
+    for k in range(len(starts)):
+        count = max(2, int(np.ceil(lengths[k] / (rho / 100.0))) + 1)
+        poses = interpolate(kind, rho, starts[k], ends[k], np.linspace(0.0, 1.0, count))
+        if not np.allclose(poses[-1, :2], ends[k, :2], atol=1e-9):
+            return f"step {k}: OMPL's path does not end at the pose of vertex {steps[k, 1]}"
+        xy = poses[:, :2]
+        if not region_map.contains(xy).all():
+            return f"step {k} ({steps[k, 0]} -> {steps[k, 1]}) leaves D along OMPL's path"
+        regions = np.asarray(region_map.region_index(xy))
+        first, last = regions[0], regions[-1]
+        change = np.flatnonzero(regions != first)
+        if len(change) and (regions[change[0]:] != last).any():
+            return (f"step {k} ({steps[k, 0]} -> {steps[k, 1]}) visits more than its start and end regions, "
+                    f"in order, along OMPL's path")
+    return None
+
+
 def _edge_problem(ts: TransitionSystem, steps: np.ndarray) -> str | None:
-    """Return the first step that is not an edge of T, or None."""
+    """Return the first step that is not an edge of T (directed: in its direction), or None."""
     n = ts.num_states
-    lo, hi = np.minimum(steps[:, 0], steps[:, 1]), np.maximum(steps[:, 0], steps[:, 1])
+    if ts.directed:
+        lo, hi = steps[:, 0], steps[:, 1]
+    else:
+        lo, hi = np.minimum(steps[:, 0], steps[:, 1]), np.maximum(steps[:, 0], steps[:, 1])
     known = ts.edges[:, 0].astype(np.int64) * n + ts.edges[:, 1]
     bad = np.flatnonzero(~np.isin(lo * n + hi, known))
     if len(bad):

@@ -10,14 +10,18 @@ the roadmap) can reuse them:
 
 from __future__ import annotations
 
+import functools
 import os
 import time
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
+from typing import Any, TypeVar
 
 import numpy as np
 
 from ltlplan.automata import BuchiAutomaton, buchi_automaton, parse_formula
 from ltlplan.errors import InputError
+from ltlplan.motion.base import MotionModel, motion_model
 from ltlplan.planning.plan import Plan
 from ltlplan.planning.product import Lasso, ProductGraph, build_product, cheapest_lasso
 from ltlplan.roadmap.prm import Sampler, build_roadmap
@@ -36,26 +40,56 @@ def check_search_budget(search_budget: float | None) -> float | None:
     return float(search_budget)
 
 
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _keyword_only_after(count: int, names: tuple[str, ...]) -> Callable[[_F], _F]:
+    """Let a keyword-only function still take ``names`` positionally after its first ``count`` arguments,
+    with a DeprecationWarning (the signature of ltlplan 0.1)."""
+    def decorate(func: _F) -> _F:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            if len(args) > count:
+                extra = args[count:]
+                if len(extra) > len(names):
+                    raise TypeError(f"{func.__name__}() takes at most {count + len(names)} positional "
+                                    f"arguments ({len(args)} given)")
+                given = names[:len(extra)]
+                for name, value in zip(given, extra, strict=True):
+                    if name in kwargs:
+                        raise TypeError(f"{func.__name__}() got multiple values for argument {name!r}")
+                    kwargs[name] = value
+                warnings.warn(f"passing {', '.join(given)} to {func.__name__}() by position is deprecated; "
+                              f"pass {given[0]}=... by keyword", DeprecationWarning, stacklevel=2)
+                args = args[:count]
+            return func(*args, **kwargs)
+        return wrapper  # type: ignore[return-value]
+    return decorate
+
+
+@_keyword_only_after(2, ("samples", "radius", "seed", "sampler", "search_budget"))
 def plan(
     scenario: RegionMap | str | os.PathLike | Mapping,
     formula: str,
+    *,
     samples: int = 100,
     radius: float = 0.2,
     seed: int = 0,
     sampler: Sampler = "uniform",
     search_budget: float | None = None,
-    *,
     until_found: bool = False,
     max_samples: int = 10_000,
+    robot: str | MotionModel = "point",
+    turning_radius: float | None = None,
 ) -> Plan:
     """Plan a trajectory that satisfies an LTL formula on a scenario ([PPFM §4], Problem 3.1).
 
     Builds the roadmap of [PPFM §4.1–4.2] (Algorithm 1), translates the formula to a state-based Büchi
     automaton, and returns the cheapest accepting lasso of their product ([PPFM §4.3]; [spec §4]).
     ``sampler="guided"`` biases the samples towards what the automaton needs
-    (:func:`ltlplan.roadmap.guided.guided_roadmap`); ``until_found=True`` grows the roadmap in batches until a
-    lasso exists or ``max_samples`` are spent (:func:`ltlplan.roadmap.guided.plan_until_found`; ``samples`` is
-    then unused).
+    (:func:`ltlplan.roadmap.sampling.guided.guided_roadmap`); ``until_found=True`` grows the roadmap in
+    batches until a lasso exists or ``max_samples`` are spent
+    (:func:`ltlplan.planning.anytime.plan_until_found`; ``samples`` is then unused).
 
     Parameters
     ----------
@@ -75,6 +109,14 @@ def plan(
         Seconds for the lasso search, None for no limit; see :func:`ltlplan.planning.product.cheapest_lasso`.
     until_found, max_samples
         The anytime mode and its sample budget.
+    robot
+        ``"point"`` (default, [spec §3]), ``"dubins"`` or ``"reeds-shepp"`` ([spec §9]; 2-D scenarios), or
+        a :class:`~ltlplan.motion.base.MotionModel`.
+    turning_radius
+        ρ > 0 of a car-like robot.
+
+    Every parameter after ``formula`` is keyword-only; passing ``samples`` … ``search_budget`` by
+    position still works, with a DeprecationWarning.
 
     Returns
     -------
@@ -90,24 +132,35 @@ def plan(
     >>> p = plan("fig1", "G(!obstacle & F goal1 & F goal2 & F goal3)", samples=200, radius=0.2, seed=0)
     >>> p.found, p.optimal, bool(p.verify())
     (True, True, True)
+    >>> car = plan("fig1", "F goal1 & G !obstacle", samples=300, radius=0.4, robot="dubins",
+    ...            turning_radius=0.05, seed=0)
+    >>> car.found, bool(car.verify())
+    (True, True)
     """
     region_map = load_scenario(scenario)
     text = parse_formula(formula, region_map.propositions)
     search_budget = check_search_budget(search_budget)
+    model = motion_model(robot, turning_radius)
+    model.space(region_map)  # refuses a car on an n-D map before any work
+    car = model.name != "point"
+    if until_found and car:
+        raise InputError("the anytime mode (until_found) is only available for the point robot",
+                         source="robot")
     if until_found:
-        from ltlplan.roadmap.guided import plan_until_found  # the anytime planner calls back into this module
+        from ltlplan.planning.anytime import plan_until_found  # it imports this module
 
-        return plan_until_found(region_map, text, radius=radius, seed=seed, sampler=sampler,
+        return plan_until_found(region_map, text, radius=radius, seed=seed, sampler=sampler,  # type: ignore[arg-type]
                                 max_samples=max_samples, search_budget=search_budget)
     automaton = None
     start = time.perf_counter()
     if isinstance(sampler, str) and sampler == "guided":
-        from ltlplan.roadmap.guided import guided_roadmap
+        from ltlplan.roadmap.sampling.guided import guided_roadmap
 
         automaton = buchi_automaton(text, region_map.propositions)
-        ts = guided_roadmap(region_map, automaton, samples, radius, seed=seed)
+        extra: dict[str, Any] = {"robot": model} if car else {}
+        ts = guided_roadmap(region_map, automaton, samples, radius, seed=seed, **extra)
     else:
-        ts = build_roadmap(region_map, samples, radius, seed=seed, sampler=sampler)
+        ts = build_roadmap(region_map, samples, radius, seed=seed, sampler=sampler, robot=model)
     roadmap_seconds = time.perf_counter() - start
     return plan_on_transition_system(ts, text, search_budget=search_budget, automaton=automaton,
                                      roadmap_seconds=roadmap_seconds)
@@ -183,7 +236,7 @@ def plan_from_lasso(ts: TransitionSystem, automaton: BuchiAutomaton, product: Pr
     the word is the same, and the cost reported is that of what is reported ([spec §4]).
     """
     stats = ts.stats
-    common = dict(
+    common: dict[str, Any] = dict(
         formula=automaton.formula,
         transition_system=ts,
         automaton_states=automaton.num_states,
@@ -208,7 +261,7 @@ def plan_from_lasso(ts: TransitionSystem, automaton: BuchiAutomaton, product: Pr
     if period < len(cycle):
         cycle = cycle[:period]
         walk = np.concatenate([prefix, cycle, cycle[:1]])
-        cost = float(np.linalg.norm(np.diff(ts.points[walk], axis=0), axis=1).sum())
+        cost = float(ts.step_costs(walk[:-1], walk[1:]).sum())
     lower = cost if lasso.optimal else min(float(lasso.lower_bound), cost)
     return Plan(found=True, prefix_states=prefix, cycle_states=cycle, cost=cost, optimal=lasso.optimal,
                 lower_bound=lower, **common)

@@ -9,7 +9,8 @@ Product
 A product state is a pair (x, q) of a vertex x of T and a state q of the state-based Büchi automaton B;
 its *global index* is ``x * Q + q``. There is an edge (x, q) → (y, q2) iff x → y is an edge of T and B may
 move q → q2 reading J(y), the label of the *target* vertex (the automaton reads every visited vertex,
-x0 included, [spec §4]). Its weight is the Euclidean length of x → y. The initial states are (x0, q)
+x0 included, [spec §4]). Its weight is the cost of x → y: the Euclidean length for the point robot, the
+path length for a car-like robot, whose roadmap is directed ([spec §9]). The initial states are (x0, q)
 for every q in δ(q_init, J(x0)). Only the part reachable from them is kept, renumbered ``0 … K−1`` in
 increasing global index (:attr:`ProductGraph.states` maps back).
 
@@ -41,7 +42,18 @@ is dropped; the search ends when none is left, which proves the best cost optima
 with ``limit``: nothing at or beyond the best cost found can matter. ``docs/planning.md`` has the argument
 in full.
 
-This module imports numpy and scipy only.
+Directed roadmaps. Nothing above uses the symmetry of T: the product is a directed graph even when T is
+undirected (the automaton moves one way), every d(·, ·) is a directed distance, and each bound is a walk in
+the product (``docs/car_like.md`` goes through the proof again for directed T). The only change for a
+directed T is that :func:`product_arrays` takes its edges one way.
+
+One product construction. :func:`product_arrays` is the array core (any directed edge list with per-edge
+costs, a label per vertex, an automaton transition table); :func:`build_product` adapts a
+:class:`~ltlplan.roadmap.transys.TransitionSystem` to it. Other abstractions that need T × B (a lattice of
+cells, a guided sampler's coarse graph) call :func:`product_arrays` rather than building their own.
+
+This module imports numpy and scipy only. It is longer than most (about 620 lines): the product and
+the search belong together, since the search's bounds are stated on the product's arrays.
 """
 
 from __future__ import annotations
@@ -55,6 +67,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
+
+from ltlplan.ragged import csr_row_entries
 
 if TYPE_CHECKING:
     from ltlplan.automata import BuchiAutomaton
@@ -138,17 +152,23 @@ def product_arrays(
     automaton_initial: int,
     accepting: np.ndarray,
     points: np.ndarray | None = None,
+    *,
+    directed: bool = False,
 ) -> ProductGraph:
     """Build the reachable product from plain arrays ([PPFM §4.3]; [spec §4]).
+
+    The general constructor of T × B: any graph on N vertices, undirected or directed, with a positive cost
+    per edge, labelled by an index into the automaton's transition table.
 
     Parameters
     ----------
     num_ts_states
         N, the number of vertices of T; vertex 0 is x0.
     edges
-        (E, 2) int: the undirected edges of T (each walked both ways).
+        (E, 2) int: the edges of T; undirected (each walked both ways) unless ``directed``, when each row
+        (u, v) is the one transition u → v.
     edge_lengths
-        (E,) float: their Euclidean lengths.
+        (E,) float: their costs (Euclidean lengths, path lengths, any positive weights).
     label_index
         (N,) int: the label set of each vertex, an index into the first axis of ``transitions``.
     transitions
@@ -159,10 +179,21 @@ def product_arrays(
         (Q,) bool: the accepting states of B.
     points
         Optional (N, n) vertex coordinates, kept for the search's grouping of candidates.
+    directed
+        Whether ``edges`` are ordered pairs.
 
     Returns
     -------
     ProductGraph
+
+    Examples
+    --------
+    >>> table = np.ones((1, 1, 1), dtype=bool)               # one label, one accepting state, always
+    >>> one_way = product_arrays(3, np.array([[0, 1], [1, 2], [2, 0]]), np.ones(3), np.zeros(3, int),
+    ...                          table, 0, np.array([True]), directed=True)
+    >>> one_way.num_edges, product_arrays(3, np.array([[0, 1], [1, 2], [2, 0]]), np.ones(3),
+    ...                                   np.zeros(3, int), table, 0, np.array([True])).num_edges
+    (3, 6)
     """
     start = time.perf_counter()
     transitions = np.asarray(transitions, dtype=bool)
@@ -173,9 +204,12 @@ def product_arrays(
     lengths = np.asarray(edge_lengths, dtype=np.float64)
     index_type = np.int32 if N * Q < 2**31 - 1 else np.int64
 
-    tail = np.concatenate([edges[:, 0], edges[:, 1]])
-    head = np.concatenate([edges[:, 1], edges[:, 0]])
-    weight = np.concatenate([lengths, lengths])
+    if directed:
+        tail, head, weight = edges[:, 0], edges[:, 1], lengths
+    else:
+        tail = np.concatenate([edges[:, 0], edges[:, 1]])
+        head = np.concatenate([edges[:, 1], edges[:, 0]])
+        weight = np.concatenate([lengths, lengths])
     # Group T's directed edges by the label of their target: every edge of a group is paired with the same
     # automaton moves, so the product edges of a group are one outer product.
     order = np.argsort(label_index[head], kind="stable")
@@ -248,7 +282,8 @@ def build_product(ts: TransitionSystem, automaton: BuchiAutomaton) -> ProductGra
     start = time.perf_counter()
     transitions = automaton.transitions_for(ts.label_sets)
     product = product_arrays(ts.num_states, ts.edges, ts.edge_lengths, ts.label_index, transitions,
-                             automaton.initial, automaton.accepting, points=ts.points)
+                             automaton.initial, automaton.accepting, points=ts.positions,
+                             directed=ts.directed)
     return dataclasses.replace(product, seconds=time.perf_counter() - start)
 
 
@@ -286,15 +321,6 @@ class Lasso:
     optimal: bool
     lower_bound: float
     stats: dict = field(default_factory=dict)
-
-
-def _expand_rows(matrix: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return (row, column, weight) of every entry in the given rows of a CSR matrix, vectorized."""
-    starts = matrix.indptr[rows]
-    counts = matrix.indptr[rows + 1] - starts
-    offsets = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    pos = np.repeat(starts, counts) + offsets
-    return np.repeat(rows, counts), matrix.indices[pos], matrix.data[pos]
 
 
 class _Component:
@@ -367,7 +393,8 @@ class _Component:
                 np.concatenate([g.indptr + np.arange(C + 1), g.indptr[1:] + g.nnz + C]),
             )
         indices, data, indptr = self._layered
-        tails, heads, weights = _expand_rows(self.graph, self.candidates[positions])
+        tails, pos = csr_row_entries(self.graph, self.candidates[positions])
+        heads, weights = self.graph.indices[pos], self.graph.data[pos]
         cols = np.concatenate([heads, heads + C])
         costs = np.concatenate([weights, self.distance[tails] + weights])
         order = np.lexsort((costs, cols))
@@ -485,8 +512,9 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
     (3.0, [0], [1, 2])
     """
     start = time.perf_counter()
-    stats = {"candidates": 0, "evaluated": 0, "group_bounds": 0, "dijkstra_calls": 0, "components": 0,
-             "product_states": product.num_states, "product_edges": product.num_edges}
+    stats: dict[str, float] = {
+        "candidates": 0, "evaluated": 0, "group_bounds": 0, "dijkstra_calls": 0, "components": 0,
+        "product_states": product.num_states, "product_edges": product.num_edges}
     empty = np.zeros(0, dtype=np.int64)
 
     def finish(**kw) -> Lasso:
@@ -531,6 +559,7 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
     f = int(np.lexsort((cand_order, comp_of, lower0))[0])
     k0 = int(comp_of[f])
     best, found = component(k0).evaluate(np.array([f - cand_bounds[k0]]), np.inf)
+    assert found is not None  # the first evaluation has no bound to beat: it always returns its lasso
     best_at = (k0, *found)
     stats.update(evaluated=1, dijkstra_calls=3)
 
@@ -570,14 +599,14 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
             comp.group_bound(positions, best)
             stats["group_bounds"] += 1
             stats["dijkstra_calls"] += 1
-            parts = (comp.open(positions, best),)
+            parts = (comp.open(positions, best), np.zeros(0, dtype=positions.dtype))
         for part in parts:
             if len(part):
                 serial += 1
                 heapq.heappush(queue, (float(comp.lower[part].min()), serial, ci, part, not bounded))
-    open_bounds = [component(ci).lower[component(ci).open(pos, best)] for key, _, ci, pos, _ in queue
-                   if key < best]
-    open_bounds = np.concatenate(open_bounds) if open_bounds else np.zeros(0)
+    open_lists = [component(ci).lower[component(ci).open(pos, best)] for key, _, ci, pos, _ in queue
+                  if key < best]
+    open_bounds = np.concatenate(open_lists) if open_lists else np.zeros(0)
     optimal = len(open_bounds) == 0
     lower_bound = best if optimal else float(min(best, open_bounds.min()))
 

@@ -21,6 +21,21 @@ the pairs that involve a new vertex), checked in bulk by the vectorized ``Region
 ``prm_neighbors=k > 0`` PRM also makes its own connections through the motion validator; they are a subset
 of the exact edges (see :meth:`RoadmapBuilder.prm_edges`) and never change the result.
 
+Robots: the builder asks a motion model (:mod:`ltlplan.motion`) for the state space (plain data, turned into
+OMPL's ``RealVectorStateSpace``, ``DubinsStateSpace(ρ, isSymmetric=False)`` or ``ReedsSheppStateSpace(ρ)``
+here), for a superset of the pairs within r (the k-d tree over positions), and for the exact batch edge
+check; a car-like model's edges are ordered pairs ([spec §9]). :func:`ompl_path_lengths` and
+:func:`ompl_interpolate` expose OMPL's own distance and interpolation so that plans and tests can be
+re-checked against OMPL.
+
+Size: before sampling, :func:`estimate_roadmap_bytes` estimates the edges (m²/2 · vol(B_r ∩ D)/vol(D),
+twice that when directed) and the bytes they cost through the candidate arrays, the edge list and the
+product, and :func:`ltlplan.sizing.check_memory` refuses a job that would not fit ([spec §10]).
+
+The module is longer than most (about 700 lines) because it is the one home of everything that touches
+OMPL: the state spaces, the validity checker, motion validator and sampler callbacks, the PRM wrapper, the
+builder and the OMPL reference helpers; splitting it would spread the OMPL import over several modules.
+
 Determinism: OMPL's process-wide ``RNG.setSeed`` is not used. It refuses 0, only affects RNGs created after
 it, and complains once any RNG exists; instead the sampler owns an ``ou.RNG`` with a local seed derived
 from ``seed``, so a roadmap depends on its seed alone, not on what else the process did with OMPL.
@@ -28,7 +43,9 @@ from ``seed``, so a roadmap depends on its seed alone, not on what else the proc
 
 from __future__ import annotations
 
+import math
 import time
+import warnings
 import weakref
 from collections.abc import Callable
 
@@ -36,10 +53,12 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
-from scipy.spatial import cKDTree
 
-from ltlplan.errors import InputError
+from ltlplan.errors import AbstractionWarning, InputError
+from ltlplan.motion.base import MotionModel, SpaceSpec, motion_model
+from ltlplan.roadmap.sampling import check_sampler
 from ltlplan.roadmap.transys import TransitionSystem
+from ltlplan.sizing import check_memory
 from ltlplan.world.regions import RegionMap
 
 BatchSampler = Callable[[np.random.Generator, int], np.ndarray]
@@ -47,44 +66,117 @@ BatchSampler = Callable[[np.random.Generator, int], np.ndarray]
 
 Sampler = str | BatchSampler
 
-SAMPLERS: tuple[str, ...] = ("uniform",)
-"""Names of the built-in samplers (``sampler="uniform"``: i.i.d. uniform over D, drawn by OMPL's RNG)."""
 
-# Relative slack on the k-d tree's radius; the exact test below then decides with the same arithmetic as
-# TransitionSystem.edge_lengths, so "distance <= r" means one thing everywhere.
-_RADIUS_SLACK = 1e-9
-# Segments per simple_edges call: bounds the memory of the vectorized check.
+Robot = str | MotionModel
+
+# Segments per edge-check call: bounds the memory of the vectorized check.
 _CHECK_CHUNK = 1 << 17
+# Bytes per expected edge: the k-d tree's candidate pair (~3 int64 + a float), the check's temporaries
+# (start and end rows, masks), the edge list and its CSR adjacency, and the product's share (its rows,
+# columns and weights for about two automaton moves per edge, both directions).
+_BYTES_PER_EDGE = 200.0
+
+
+def estimate_roadmap_bytes(region_map: RegionMap, vertices: int, radius: float, *, directed: bool = False,
+                           state_dim: int | None = None) -> tuple[float, float]:
+    """Return (expected edges, bytes) of a roadmap with ``vertices`` uniform vertices and radius r.
+
+    A uniform pair lies within r with probability vol(B_r ∩ D)/vol(D) ≤ min(1, vol(B_r)/vol(D)), so the
+    number of pairs within r is about m²/2 times that (twice as many ordered pairs when ``directed``).
+
+    Examples
+    --------
+    >>> from ltlplan.world.builtins import fig1
+    >>> edges, _ = estimate_roadmap_bytes(fig1(), 1000, 0.1)
+    >>> round(edges)
+    15708
+    """
+    n = region_map.dim
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = np.asarray(region_map.bounds[:, 1] - region_map.bounds[:, 0], dtype=float)
+        volume = float(np.prod(extent))
+    ball = math.pi ** (n / 2) / math.gamma(n / 2 + 1) * float(radius) ** n
+    share = 1.0 if not np.isfinite(volume) or volume <= 0 else min(1.0, ball / volume)
+    m = float(vertices)
+    edges = m * m / 2.0 * share * (2.0 if directed else 1.0)
+    per_vertex = 8.0 * (state_dim or n) * 4 + 64.0  # the points, their copies, labels, OMPL's milestone
+    return edges, edges * _BYTES_PER_EDGE + m * per_vertex
+
+
+def _reader(kind: str, dim: int) -> Callable[[ob.State], list[float]]:
+    """How to read an OMPL state of this kind as a list of floats (a point, or x, y, θ)."""
+    if kind == "real_vector":
+        return lambda state: list(state[0:dim])
+    return lambda state: [state.getX(), state.getY(), state.getYaw()]
+
+
+def _writer(kind: str, dim: int) -> Callable[[ob.State, list[float]], None]:
+    """How to write a list of floats into an OMPL state of this kind."""
+    if kind == "real_vector":
+        def write(state: ob.State, x: list[float]) -> None:
+            state[0:dim] = x
+        return write
+
+    def write_pose(state: ob.State, x: list[float]) -> None:
+        state.setX(x[0])
+        state.setY(x[1])
+        state.setYaw(x[2])
+    return write_pose
+
+
+def _space(spec: SpaceSpec) -> ob.StateSpace:
+    """Build the OMPL state space a model describes ([spec §3, §9])."""
+    bounds = spec.bounds
+    dim = int(bounds.shape[0])
+    if spec.kind == "real_vector":
+        space = ob.RealVectorStateSpace(dim)
+    elif spec.kind == "dubins":
+        space = ob.DubinsStateSpace(float(spec.turning_radius or 0.0), False)  # isSymmetric=False: directed
+    elif spec.kind == "reeds_shepp":
+        space = ob.ReedsSheppStateSpace(float(spec.turning_radius or 0.0))
+    else:
+        raise ValueError(f"unknown state space kind {spec.kind!r}")
+    rv_bounds = ob.RealVectorBounds(dim)
+    for d in range(dim):
+        rv_bounds.setLow(d, float(bounds[d, 0]))
+        rv_bounds.setHigh(d, float(bounds[d, 1]))
+    space.setBounds(rv_bounds)
+    return space
 
 
 class _InsideBox(ob.StateValidityChecker):
-    """OMPL validity checker: a state is valid iff it lies in the closed box D ([spec §1, §3])."""
+    """OMPL validity checker: a state is valid iff its position lies in the closed box D ([spec §1, §3])."""
 
-    def __init__(self, si: ob.SpaceInformation, bounds: np.ndarray) -> None:
+    def __init__(self, si: ob.SpaceInformation, bounds: np.ndarray, read: Callable) -> None:
         super().__init__(si)
         self._dim = int(bounds.shape[0])
         self._low = bounds[:, 0].tolist()
         self._high = bounds[:, 1].tolist()
+        self._read = read
+
+    def valid_values(self, x: list[float]) -> bool:
+        return all(lo <= v <= hi for lo, v, hi in zip(self._low, x[:self._dim], self._high, strict=True))
 
     def isValid(self, state: ob.State) -> bool:  # noqa: N802 (OMPL's name)
-        x = state[0:self._dim]
         # OMPL's C++ side needs a real Python bool (a numpy bool raises std::bad_cast).
-        return all(lo <= v <= hi for lo, v, hi in zip(self._low, x, self._high, strict=True))
+        return bool(self.valid_values(self._read(state)))
 
 
 class _SimpleEdgeValidator(ob.MotionValidator):
-    """OMPL motion validator: accept exactly the simple edges ([spec §2]) of length at most r."""
+    """OMPL motion validator: accept exactly the edges of the model ([spec §2, §9]) of length at most r."""
 
-    def __init__(self, si: ob.SpaceInformation, region_map: RegionMap, radius: float) -> None:
+    def __init__(self, si: ob.SpaceInformation, region_map: RegionMap, radius: float, robot: MotionModel,
+                 read: Callable) -> None:
         super().__init__(si)
         self._map = region_map
         self._radius = radius
-        self._dim = region_map.dim
+        self._robot = robot
+        self._read = read
 
     def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
-        p = np.array([s1[0:self._dim]])
-        q = np.array([s2[0:self._dim]])
-        return bool(_admissible(self._map, self._radius, p, q)[0])
+        p = np.array([self._read(s1)])
+        q = np.array([self._read(s2)])
+        return bool(self._robot.edge_mask(self._map, p, q, self._radius)[0])
 
 
 class _FeedSampler(ob.ValidStateSampler):
@@ -94,12 +186,17 @@ class _FeedSampler(ob.ValidStateSampler):
     receives them, so the builder knows its vertices without asking PRM.
     """
 
-    def __init__(self, si: ob.SpaceInformation, checker: _InsideBox, bounds: np.ndarray, seed: int) -> None:
+    def __init__(self, si: ob.SpaceInformation, checker: _InsideBox, spec: SpaceSpec, seed: int,
+                 write: Callable) -> None:
         super().__init__(si)
         self.setName("ltlplan")
         self._checker = checker
-        self._dim = int(bounds.shape[0])
-        self._bounds = [(float(lo), float(hi)) for lo, hi in bounds]
+        self._dim = spec.state_dim
+        # A pose's heading is drawn uniformly in [−π, π) like the coordinates ([spec §9]).
+        self._bounds = [(float(lo), float(hi)) for lo, hi in spec.bounds]
+        if spec.kind != "real_vector":
+            self._bounds.append((-math.pi, math.pi))
+        self._write = write
         self._rng = ou.RNG(seed)  # a local seed: deterministic whatever else in the process uses OMPL
         self._queue: list[list[float]] = []
         self._drawn: list[list[float]] = []
@@ -122,8 +219,10 @@ class _FeedSampler(ob.ValidStateSampler):
     def sample(self, state: ob.State) -> bool:
         self.attempts += 1
         x = self._queue.pop() if self._queue else [self._rng.uniformReal(lo, hi) for lo, hi in self._bounds]
-        state[0:self._dim] = x
-        if not self._checker.isValid(state):
+        if len(x) > 2 and self._dim == 3 and x[2] >= math.pi:
+            x[2] = -math.pi  # uniformReal may return the upper end; headings live in [−π, π)
+        self._write(state, x)
+        if not self._checker.valid_values(x):
             return False
         self._drawn.append(x)
         return True
@@ -139,21 +238,18 @@ class _OmplPrm:
     No OMPL object holds a Python reference back to this one, so dropping it frees everything.
     """
 
-    def __init__(self, region_map: RegionMap, radius: float, seed: int, prm_neighbors: int) -> None:
-        bounds = region_map.bounds
-        dim = region_map.dim
-        space = ob.RealVectorStateSpace(dim)
-        rv_bounds = ob.RealVectorBounds(dim)
-        for d in range(dim):
-            rv_bounds.setLow(d, float(bounds[d, 0]))
-            rv_bounds.setHigh(d, float(bounds[d, 1]))
-        space.setBounds(rv_bounds)
+    def __init__(self, region_map: RegionMap, radius: float, seed: int, prm_neighbors: int,
+                 robot: MotionModel) -> None:
+        spec = robot.space(region_map)
+        dim = spec.state_dim
+        read, write = _reader(spec.kind, dim), _writer(spec.kind, dim)
+        space = _space(spec)
         si = ob.SpaceInformation(space)
-        checker = _InsideBox(si, bounds)
+        checker = _InsideBox(si, spec.bounds, read)
         si.setStateValidityChecker(checker)
-        validator = _SimpleEdgeValidator(si, region_map, radius)
+        validator = _SimpleEdgeValidator(si, region_map, radius, robot, read)
         si.setMotionValidator(validator)
-        sampler = _FeedSampler(si, checker, bounds, seed)
+        sampler = _FeedSampler(si, checker, spec, seed, write)
         si.setValidStateSamplerAllocator(lambda _si: sampler)
         si.setup()
         prm = og.PRM(si)
@@ -162,6 +258,7 @@ class _OmplPrm:
         prm.setMaxNearestNeighbors(prm_neighbors)
         prm.setup()
         self.dim = dim
+        self.read, self.write = read, write
         self.space, self.si, self.prm = space, si, prm
         self.checker, self.validator, self.sampler = checker, validator, sampler
 
@@ -179,8 +276,8 @@ class _OmplPrm:
     def check_motion(self, p: np.ndarray, q: np.ndarray) -> bool:
         # The Python wrappers own states from allocState (freeState on them would free twice).
         s1, s2 = self.si.allocState(), self.si.allocState()
-        s1[0:self.dim] = [float(v) for v in p]
-        s2[0:self.dim] = [float(v) for v in q]
+        self.write(s1, [float(v) for v in p])
+        self.write(s2, [float(v) for v in q])
         return bool(self.si.checkMotion(s1, s2))
 
     def planner_graph(self) -> tuple[np.ndarray, list[list[int]]]:
@@ -188,7 +285,7 @@ class _OmplPrm:
         data = ob.PlannerData(self.si)
         self.prm.getPlannerData(data)
         n = data.numVertices()
-        points = np.array([data.getVertex(v).getState()[0:self.dim] for v in range(n)], dtype=float)
+        points = np.array([self.read(data.getVertex(v).getState()) for v in range(n)], dtype=float)
         return points.reshape(n, self.dim), [list(data.getEdges(v)) for v in range(n)]
 
     def close(self) -> None:
@@ -197,13 +294,47 @@ class _OmplPrm:
             self.__dict__.pop(name, None)
 
 
-def _admissible(region_map: RegionMap, radius: float, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """Return, per row, whether [start, end] is an edge of Algorithm 1: length at most r and simple."""
-    ok = np.linalg.norm(ends - starts, axis=1) <= radius
-    if ok.any():
-        rows = np.flatnonzero(ok)
-        ok[rows] = np.asarray(region_map.simple_edges(starts[rows], ends[rows]), dtype=bool)
-    return ok
+def _path_space(kind: str, turning_radius: float) -> tuple[ob.StateSpace, Callable]:
+    if kind not in ("dubins", "reeds_shepp"):
+        raise ValueError(f"not a car-like state space: {kind!r}")
+    space = _space(SpaceSpec(kind, np.array([[-1.0, 1.0], [-1.0, 1.0]]), turning_radius))
+    return space, _writer(kind, 3)
+
+
+def ompl_path_lengths(kind: str, turning_radius: float, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """OMPL's own ``distance`` between poses on a ``"dubins"`` or ``"reeds_shepp"`` space (one call per row).
+
+    For tests and plan verification: the roadmap uses the vectorized paths of :mod:`ltlplan.motion`.
+
+    Examples
+    --------
+    >>> ompl_path_lengths("dubins", 0.1, np.array([[0.0, 0.0, 0.0]]), np.array([[0.5, 0.0, 0.0]])).round(12)
+    array([0.5])
+    """
+    space, write = _path_space(kind, turning_radius)
+    # States from allocState are owned by their Python wrappers: never freeState them.
+    a, b = space.allocState(), space.allocState()
+    out = np.empty(len(starts))
+    for k, (p, q) in enumerate(zip(np.asarray(starts, float).tolist(), np.asarray(ends, float).tolist(),
+                                   strict=True)):
+        write(a, p)
+        write(b, q)
+        out[k] = space.distance(a, b)
+    return out
+
+
+def ompl_interpolate(kind: str, turning_radius: float, start: np.ndarray, end: np.ndarray,
+                     fractions: np.ndarray) -> np.ndarray:
+    """Poses along OMPL's own path from ``start`` to ``end`` at the given fractions of its length."""
+    space, write = _path_space(kind, turning_radius)
+    a, b, c = space.allocState(), space.allocState(), space.allocState()
+    write(a, [float(v) for v in start])
+    write(b, [float(v) for v in end])
+    out = np.empty((len(fractions), 3))
+    for k, t in enumerate(np.asarray(fractions, float).tolist()):
+        space.interpolate(a, b, t, c)
+        out[k] = (c.getX(), c.getY(), c.getYaw())
+    return out
 
 
 def _check_count(value: object, name: str) -> int:
@@ -218,13 +349,21 @@ def _sampler_name(sampler: Sampler) -> str:
     return getattr(sampler, "__name__", type(sampler).__name__)
 
 
+def _warn_start_in_obstacle(region_map: RegionMap) -> None:
+    obstacle = getattr(region_map, "obstacle_label", "obstacle")
+    x0 = np.asarray(region_map.initial, dtype=float)[:region_map.dim].reshape(1, -1)
+    labels = region_map.label(x0)[0]
+    if obstacle in labels:
+        warnings.warn(f"x0 {x0[0].tolist()} lies in a region labelled {obstacle!r}: every plan starts there",
+                      AbstractionWarning, stacklevel=3)
+
+
 def _check_sampler(sampler: Sampler) -> Sampler:
-    if isinstance(sampler, str):
-        if sampler not in SAMPLERS:
-            raise InputError(f"unknown sampler {sampler!r}; known: {', '.join(SAMPLERS)}", source="sampler")
-        return sampler
-    if not callable(sampler):
-        raise InputError(f"must be a sampler name or a callable, got {sampler!r}", source="sampler")
+    sampler = check_sampler(sampler, allow_callable=True)  # the one registry of sampler names
+    if isinstance(sampler, str) and sampler != "uniform":
+        # Any other named sampler reads the formula: it is a BatchSampler built by its own module.
+        raise InputError(f"sampler {sampler!r} needs the formula: use guided_roadmap or plan()",
+                         source="sampler")
     return sampler
 
 
@@ -234,7 +373,8 @@ class RoadmapBuilder:
     Vertex 0 is x0; every later vertex is a milestone of OMPL's PRM (see the module docstring for what
     OMPL does and what the exact pass does). After any sequence of :meth:`add_samples` / :meth:`add_points`
     calls, :meth:`transition_system` has exactly the edges of [spec §3] on the vertices so far: every pair
-    u ≠ v at Euclidean distance at most ``radius`` (``np.linalg.norm``) whose segment is simple.
+    u ≠ v at Euclidean distance at most ``radius`` (``np.linalg.norm``) whose segment is simple. With a
+    car-like ``robot`` the vertices are poses and the edges the ordered pairs of [spec §9].
 
     Parameters
     ----------
@@ -251,6 +391,11 @@ class RoadmapBuilder:
     prm_neighbors
         k of PRM's own k-nearest connection attempts through the motion validator; 0 (default) switches
         them off. They never change the edge set; they cost one Python callback per attempt.
+    robot
+        A :class:`~ltlplan.motion.base.MotionModel` or a name: ``"point"`` (default), ``"dubins"``,
+        ``"reeds-shepp"`` ([spec §9]).
+    turning_radius
+        ρ of a car-like robot named by ``robot``.
 
     Examples
     --------
@@ -263,32 +408,43 @@ class RoadmapBuilder:
     """
 
     def __init__(self, region_map: RegionMap, radius: float, *, seed: int = 0, sampler: Sampler = "uniform",
-                 prm_neighbors: int = 0) -> None:
+                 prm_neighbors: int = 0, robot: Robot = "point", turning_radius: float | None = None) -> None:
         if isinstance(radius, bool) or not isinstance(radius, (int, float, np.floating, np.integer)) \
                 or not np.isfinite(radius) or radius <= 0:
             raise InputError(f"must be a positive number, got {radius!r}", source="radius")
         self._seed = _check_count(seed, "seed")
         self._prm_neighbors = _check_count(prm_neighbors, "prm_neighbors")
         self._sampler = _check_sampler(sampler)
+        self.robot = motion_model(robot, turning_radius)
+        """The motion model (:mod:`ltlplan.motion`)."""
         self.region_map = region_map
         self.radius = float(radius)
+        self._state_dim = self.robot.state_dim(region_map)
         ompl_seq, numpy_seq = np.random.SeedSequence(self._seed).spawn(2)
         self.rng = np.random.default_rng(numpy_seq)
         """numpy generator for batch samplers (same seed, same draws)."""
-        self._ompl: _OmplPrm | None = _OmplPrm(region_map, self.radius,
-                                               int(ompl_seq.generate_state(1)[0]), self._prm_neighbors)
+        _warn_start_in_obstacle(region_map)
+        try:
+            local_seed = int(ompl_seq.generate_state(1)[0])
+            self._ompl: _OmplPrm | None = _OmplPrm(region_map, self.radius, local_seed, self._prm_neighbors,
+                                                   self.robot)
+        except RuntimeError as exc:  # OMPL refuses the space (non-finite or huge bounds)
+            raise InputError(f"OMPL cannot build the state space on D = {region_map.bounds.tolist()}: {exc}",
+                             source=region_map.source or "bounds") from None
         # Release the OMPL objects before interpreter exit even if a caller keeps the builder in a global:
         # nanobind reports ("leaked ...") every OMPL object still alive when its module is torn down.
         self._finalizer = weakref.finalize(self, self._ompl.close)
-        dim = region_map.dim
+        dim = self._state_dim
         self._points = np.empty((0, dim))
         self._regions = np.empty(0, dtype=np.intp)
         self._edge_blocks: list[np.ndarray] = []
+        self._cost_blocks: list[np.ndarray] = []  # car-like robots: each edge's path length
         self._edges_cache: np.ndarray | None = None
+        self._costs_cache: np.ndarray | None = None
         self._batches: list[dict] = []
         self._seconds = dict.fromkeys(("sampling", "neighbour_search", "edge_checks", "labels"), 0.0)
         self._candidates = 0
-        self._add(np.asarray(region_map.initial, dtype=float).reshape(1, dim), "initial", 1)
+        self._add(self.robot.initial_state(region_map).reshape(1, dim), "initial", 1)
 
     # -- growing ---------------------------------------------------------------------------------------
 
@@ -305,30 +461,56 @@ class RoadmapBuilder:
             sampler. None: the builder's default.
         """
         count = _check_count(count, "samples")
+        self.check_size(self.num_vertices + count)
         sampler = self._sampler if sampler is None else _check_sampler(sampler)
         if isinstance(sampler, str):
             return self._add(None, sampler, count)
-        points = self._check_points(sampler(self.rng, count), f"sampler {_sampler_name(sampler)!r}")
+        drawn = np.asarray(sampler(self.rng, count), dtype=float)
+        if drawn.ndim == 2 and drawn.shape[1] == self.region_map.dim < self._state_dim:
+            # Positions from a point sampler: give them headings, aimed where the sampler says if it can.
+            aim = getattr(sampler, "heading_targets", None)
+            drawn = self.robot.lift(drawn, self.rng, aim(drawn) if callable(aim) else None)
+        points = self._check_points(drawn, f"sampler {_sampler_name(sampler)!r}")
         if len(points) != count:
             raise InputError(f"returned {len(points)} points, {count} were asked for",
                              source=f"sampler {_sampler_name(sampler)!r}")
         return self._add(points, _sampler_name(sampler), count)
 
     def add_points(self, points: np.ndarray) -> np.ndarray:
-        """Add given points of D as vertices (through PRM) and connect them; return their indices."""
+        """Add given points of D (poses for a car-like robot) as vertices (through PRM) and connect them;
+        return their indices."""
         points = self._check_points(points, "points")
+        self.check_size(self.num_vertices + len(points))
         return self._add(points, "points", len(points))
 
+    def check_size(self, vertices: int) -> None:
+        """Refuse (:class:`~ltlplan.errors.JobTooLargeError`) a roadmap of ``vertices`` vertices that would
+        not fit in memory ([spec §10]); see :func:`estimate_roadmap_bytes`."""
+        edges, needed = estimate_roadmap_bytes(self.region_map, vertices, self.radius,
+                                               directed=self.robot.directed, state_dim=self._state_dim)
+        check_memory(f"a roadmap of {vertices} vertices and about {edges:.2g} edges", needed,
+                     parameter="samples", advice="lower samples or radius")
+
     def _check_points(self, points: np.ndarray, source: str) -> np.ndarray:
-        dim = self.region_map.dim
+        dim = self._state_dim
+        n = self.region_map.dim
         arr = np.asarray(points, dtype=float)
         if arr.ndim != 2 or arr.shape[1] != dim:
-            raise InputError(f"expected an (N, {dim}) array of points, got shape {arr.shape}", source=source)
+            raise InputError(f"expected an (N, {dim}) array of {'poses' if dim > n else 'points'}, got shape "
+                             f"{arr.shape}", source=source)
         bounds = self.region_map.bounds
-        inside = np.all(np.isfinite(arr) & (arr >= bounds[:, 0]) & (arr <= bounds[:, 1]), axis=1)
+        pos = arr[:, :n]
+        inside = np.all(np.isfinite(arr), axis=1) \
+            & np.all((pos >= bounds[:, 0]) & (pos <= bounds[:, 1]), axis=1)
         if not inside.all():
             k = int(np.flatnonzero(~inside)[0])
             raise InputError(f"point {k} {arr[k].tolist()} is not in the bounds of D", source=source)
+        if dim > n:
+            heading = arr[:, n]
+            bad = np.flatnonzero((heading < -np.pi) | (heading >= np.pi))
+            if bad.size:
+                k = int(bad[0])
+                raise InputError(f"pose {k} {arr[k].tolist()} has a heading outside [-pi, pi)", source=source)
         return arr
 
     def _add(self, points: np.ndarray | None, sampler_name: str, count: int) -> np.ndarray:
@@ -339,40 +521,38 @@ class RoadmapBuilder:
         if count == 0:
             return np.arange(start, start)
         t0 = time.perf_counter()
-        new = ompl.grow(count, points)
+        try:
+            new = ompl.grow(count, points)
+        except RuntimeError as exc:
+            raise InputError(f"OMPL could not sample D = {self.region_map.bounds.tolist()}: {exc}",
+                             source="samples") from None
         t1 = time.perf_counter()
-        new_regions = np.asarray(self.region_map.region_index(new), dtype=np.intp)
+        new_regions = np.asarray(self.region_map.region_index(self.robot.positions(new, self.region_map)),
+                                 dtype=np.intp)
         t2 = time.perf_counter()
-        i, j = self._candidate_pairs(new, start)
-        t3 = time.perf_counter()
         self._points = np.concatenate([self._points, new])
+        i, j = self.robot.candidate_pairs(self._points, start, self.radius, self.region_map)
+        t3 = time.perf_counter()
         self._regions = np.concatenate([self._regions, new_regions])
         ok = np.zeros(len(i), dtype=bool)
+        keep_costs = self.robot.name != "point"  # the point robot's cost is the Euclidean length
+        costs = np.zeros(len(i))
         for lo in range(0, len(i), _CHECK_CHUNK):
             hi = lo + _CHECK_CHUNK
             starts, ends = self._points[i[lo:hi]], self._points[j[lo:hi]]
-            ok[lo:hi] = _admissible(self.region_map, self.radius, starts, ends)
+            if keep_costs:
+                ok[lo:hi], costs[lo:hi] = self.robot.check_edges(self.region_map, starts, ends, self.radius)
+            else:
+                ok[lo:hi] = self.robot.edge_mask(self.region_map, starts, ends, self.radius)
         t4 = time.perf_counter()
         self._edge_blocks.append(np.stack([i[ok], j[ok]], axis=1))
+        self._cost_blocks.append(costs[ok])
         self._edges_cache = None
         self._candidates += len(i)
         for key, dt in zip(self._seconds, (t1 - t0, t3 - t2, t4 - t3, t2 - t1), strict=True):
             self._seconds[key] += dt
         self._batches.append({"sampler": sampler_name, "points": count})
         return np.arange(start, start + count)
-
-    def _candidate_pairs(self, new: np.ndarray, start: int) -> tuple[np.ndarray, np.ndarray]:
-        """All pairs (i, j), i < j, j a new vertex, that the k-d tree puts within r (with slack)."""
-        r = self.radius * (1.0 + _RADIUS_SLACK)
-        new_tree = cKDTree(new)
-        inner = new_tree.query_pairs(r, output_type="ndarray").astype(np.intp) + start
-        pairs = inner.reshape(-1, 2)
-        if start > 0:
-            # Old-new pairs; old-old pairs were checked in earlier batches. query_pairs gives i < j already.
-            cross = cKDTree(self._points).sparse_distance_matrix(new_tree, r, output_type="ndarray")
-            outer = np.stack([cross["i"].astype(np.intp), cross["j"].astype(np.intp) + start], axis=1)
-            pairs = np.concatenate([outer, pairs])
-        return pairs[:, 0], pairs[:, 1]
 
     # -- results ---------------------------------------------------------------------------------------
 
@@ -382,18 +562,21 @@ class RoadmapBuilder:
 
     @property
     def points(self) -> np.ndarray:
-        """(N, n) vertices so far, x0 first (a read-only view)."""
+        """(N, n) vertices so far (poses (N, 3) for a car-like robot), x0 first (a read-only view)."""
         view = self._points.view()
         view.flags.writeable = False
         return view
 
     @property
     def edges(self) -> np.ndarray:
-        """(E, 2) edges so far, i < j, each once, sorted lexicographically."""
+        """(E, 2) edges so far, sorted lexicographically: i < j, each once (point robot), or every directed
+        edge (u, v) once (car-like robot)."""
         if self._edges_cache is None:
             edges = np.concatenate(self._edge_blocks) if self._edge_blocks else np.empty((0, 2), np.intp)
-            self._edges_cache = edges[np.lexsort((edges[:, 1], edges[:, 0]))]
-            self._edge_blocks = [self._edges_cache]
+            costs = np.concatenate(self._cost_blocks) if self._cost_blocks else np.empty(0)
+            order = np.lexsort((edges[:, 1], edges[:, 0]))
+            self._edges_cache, self._costs_cache = edges[order], costs[order]
+            self._edge_blocks, self._cost_blocks = [self._edges_cache], [self._costs_cache]
         return self._edges_cache
 
     @property
@@ -407,6 +590,7 @@ class RoadmapBuilder:
             "seed": self._seed,
             "sampler": _sampler_name(self._sampler),
             "dim": self.region_map.dim,
+            **self.robot.describe(),
             "vertices": self.num_vertices,
             "edges": int(self.edges.shape[0]),
             "candidate_pairs": self._candidates,
@@ -417,11 +601,17 @@ class RoadmapBuilder:
 
     def transition_system(self) -> TransitionSystem:
         """Return T = (V, x0, E, AP, J) of the roadmap so far ([PPFM §4.2])."""
-        return TransitionSystem.from_region_indices(self._points.copy(), self.edges.copy(), self.region_map,
-                                                    self._regions, stats=self.stats)
+        edges = self.edges.copy()
+        costs = None
+        if self.robot.name != "point":
+            assert self._costs_cache is not None
+            costs = self._costs_cache.copy()  # the path lengths the edge check computed
+        return TransitionSystem.from_region_indices(self._points.copy(), edges, self.region_map,
+                                                    self._regions, stats=self.stats, robot=self.robot,
+                                                    edge_costs=costs)
 
     def check_motion(self, p: np.ndarray, q: np.ndarray) -> bool:
-        """Ask OMPL (``SpaceInformation.checkMotion``: our motion validator) whether [p, q] is an edge."""
+        """Ask OMPL (``SpaceInformation.checkMotion``: our motion validator) whether p → q is an edge."""
         if self._ompl is None:
             raise RuntimeError("RoadmapBuilder is closed")
         return self._ompl.check_motion(np.asarray(p, float), np.asarray(q, float))
@@ -429,7 +619,9 @@ class RoadmapBuilder:
     def prm_edges(self) -> np.ndarray:
         """Return the edges OMPL's PRM made itself (``prm_neighbors`` > 0), as sorted (E', 2) vertex pairs.
 
-        Diagnostic (one Python step per milestone): these are always a subset of :attr:`edges`.
+        Diagnostic (one Python step per milestone): these are always a subset of :attr:`edges`. PRM's own
+        graph is undirected: for a car-like robot it validates one orientation of each pair, so every pair
+        it returns (i < j) has (i, j) or (j, i) among the directed :attr:`edges`.
         """
         if self._ompl is None:
             raise RuntimeError("RoadmapBuilder is closed")
@@ -453,11 +645,14 @@ class RoadmapBuilder:
 
 
 def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: int = 0,
-                  sampler: Sampler = "uniform") -> TransitionSystem:
+                  sampler: Sampler = "uniform", robot: Robot = "point",
+                  turning_radius: float | None = None) -> TransitionSystem:
     """Build the transition system of [PPFM §4.1–4.2] (Algorithm 1) with ``samples`` samples and radius r.
 
     V = {x0} ∪ {m samples}, x0 is vertex 0; E is every pair within distance r whose segment is simple
-    ([spec §3]), each once with i < j. A thin wrapper over :class:`RoadmapBuilder`.
+    ([spec §3]), each once with i < j. With a car-like ``robot`` the vertices are poses and E the ordered
+    pairs whose Dubins / Reeds–Shepp path is at most r long and simple along the curve ([spec §9]). A thin
+    wrapper over :class:`RoadmapBuilder`.
 
     Parameters
     ----------
@@ -471,11 +666,20 @@ def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: i
         Non-negative integer; the same seed gives the same roadmap.
     sampler
         ``"uniform"`` or a :data:`BatchSampler`.
+    robot, turning_radius
+        The motion model (``"point"``, ``"dubins"``, ``"reeds-shepp"`` or a
+        :class:`~ltlplan.motion.base.MotionModel`) and ρ for a named car-like robot.
 
     Returns
     -------
     TransitionSystem
         With ``stats`` holding the parameters and the seconds of each stage.
+
+    Raises
+    ------
+    InputError
+        Bad parameters; :class:`~ltlplan.errors.JobTooLargeError` when the estimated roadmap would not fit
+        in memory.
 
     Examples
     --------
@@ -485,7 +689,12 @@ def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: i
     101
     >>> bool((ts.edges[:, 0] < ts.edges[:, 1]).all())
     True
+    >>> car = build_roadmap(fig1(), samples=100, radius=0.3, seed=0, robot="dubins", turning_radius=0.05)
+    >>> car.points.shape, car.directed
+    ((101, 3), True)
     """
-    with RoadmapBuilder(region_map, radius, seed=seed, sampler=sampler) as builder:
+    samples = _check_count(samples, "samples")
+    with RoadmapBuilder(region_map, radius, seed=seed, sampler=sampler, robot=robot,
+                        turning_radius=turning_radius) as builder:
         builder.add_samples(samples)
         return builder.transition_system()

@@ -2,20 +2,29 @@
 
 Exports: the ``roadmap`` object of the JSON output ([spec §7]) and a NuSMV model whose counterexample
 to ``LTLSPEC !(formula)`` is a trajectory satisfying the formula, as the report used it ([PPFM §4.3]).
+
+A roadmap of the point robot is undirected: each edge is stored once with i < j and walked both ways, at
+its Euclidean length. A roadmap of a car-like robot ([spec §9]) is *directed*: its vertices are poses,
+each edge (u, v) is one ordered pair (the path from u to v), and its cost is the path's length
+(``edge_costs``); the adjacency, the product and the NuSMV model then use the edges one way only.
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ltlplan.errors import InputError
 from ltlplan.world.regions import RegionMap
+from ltlplan.world.scenario import PROPOSITION_RE
+
+if TYPE_CHECKING:
+    from ltlplan.motion.base import MotionModel
 
 # Words NuSMV reserves (NuSMV 2.6 user manual, "Reserved keywords", plus its LTL/CTL operators):
 # a proposition spelled like one cannot be a DEFINE name.
@@ -28,7 +37,7 @@ _SMV_RESERVED = frozenset("""
     typeof pi exp sin cos tan ln W
 """.split())  # noqa: SIM905 (a word list reads best as text)
 
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_NAME = PROPOSITION_RE
 
 
 def _canonical_label_sets(sets: Iterable[frozenset[str]]) -> tuple[frozenset[str], ...]:
@@ -43,9 +52,10 @@ class TransitionSystem:
     Attributes
     ----------
     points
-        (N, n) float array; row 0 is x0 (the initial state is always vertex 0).
+        (N, n) float array; row 0 is x0 (the initial state is always vertex 0). Poses (N, 3) for a car.
     edges
-        (E, 2) int array of undirected edges, ``i < j``, each once, sorted lexicographically.
+        (E, 2) int array, sorted lexicographically: undirected edges ``i < j``, each once, or (directed)
+        every ordered pair (u, v) once.
     label_sets
         The distinct label sets J(x) that occur, as frozensets of propositions.
     label_index
@@ -56,6 +66,12 @@ class TransitionSystem:
         The map the roadmap was built on (None for hand-made systems in tests).
     stats
         Sampling parameters and per-stage seconds (see :func:`ltlplan.roadmap.prm.build_roadmap`).
+    directed
+        Whether ``edges`` are ordered pairs walked one way ([spec §9]).
+    edge_costs
+        (E,) cost of each edge (a car's path length), or None for the Euclidean length.
+    robot
+        The motion model the roadmap was built for (None: the point robot).
     """
 
     points: np.ndarray
@@ -67,25 +83,31 @@ class TransitionSystem:
     stats: dict = field(default_factory=dict)  # sampling parameters and per-stage seconds
 
     initial: int = 0
+    directed: bool = False
+    edge_costs: np.ndarray | None = None
+    robot: MotionModel | None = None
 
     # -- construction ------------------------------------------------------------------------------------
 
     @classmethod
     def from_region_indices(cls, points: np.ndarray, edges: np.ndarray, region_map: RegionMap,
                             region_index: np.ndarray | None = None, *, stats: dict | None = None,
+                            robot: MotionModel | None = None, edge_costs: np.ndarray | None = None,
                             ) -> TransitionSystem:
         """Return T with J(x) = L(R_k) for the region R_k of each vertex ([PPFM §4.2]).
 
         Parameters
         ----------
         points, edges
-            As the attributes (edges already i < j, unique, sorted).
+            As the attributes (edges already sorted and unique; i < j unless ``robot`` is directed).
+        robot, edge_costs
+            The motion model (None: point robot) and the per-edge costs (None: Euclidean).
         region_map
             Gives the labels; ``region_index`` (from ``region_map.region_index(points)``, computed when
             None) says which region each vertex lies in.
         """
         if region_index is None:
-            region_index = region_map.region_index(points)
+            region_index = region_map.region_index(np.asarray(points)[:, :region_map.dim])
         region_index = np.asarray(region_index, dtype=np.intp)
         region_labels = region_map.region_labels
         present = np.unique(region_index)
@@ -97,12 +119,16 @@ class TransitionSystem:
         return cls(points=points, edges=np.asarray(edges, dtype=np.intp).reshape(-1, 2),
                    label_sets=label_sets, label_index=lookup[region_index],
                    propositions=tuple(region_map.propositions), region_map=region_map,
-                   stats=dict(stats or {}))
+                   stats=dict(stats or {}), directed=bool(robot is not None and robot.directed),
+                   edge_costs=None if edge_costs is None else np.asarray(edge_costs, dtype=float),
+                   robot=None if robot is None or robot.name == "point" else robot)
 
     @classmethod
     def from_arrays(cls, points: np.ndarray, edges: np.ndarray, labels: Sequence[Iterable[str]],
                     propositions: Iterable[str] | None = None, *, region_map: RegionMap | None = None,
-                    source: str = "transition system") -> TransitionSystem:
+                    source: str = "transition system", directed: bool = False,
+                    edge_costs: np.ndarray | None = None, robot: MotionModel | None = None,
+                    ) -> TransitionSystem:
         """Return a hand-made transition system (tests, JSON round trips).
 
         Parameters
@@ -111,13 +137,17 @@ class TransitionSystem:
             (N, n) vertex coordinates; vertex 0 is the initial state.
         edges
             (E, 2) vertex pairs in either orientation; stored as ``i < j``, each once, sorted. A self-loop
-            or an index outside 0..N-1 is refused ([spec §3]: no self-loops).
+            or an index outside 0..N-1 is refused ([spec §3]: no self-loops). With ``directed`` each row is
+            an ordered pair (u, v), kept as given (sorted, duplicates dropped).
         labels
             J(x) per vertex, N iterables of proposition names.
         propositions
             AP; default: the propositions that occur in ``labels``. Must contain every label.
         region_map, source
             The map to attach, and the name used in error messages.
+        directed, edge_costs, robot
+            A directed system ([spec §9]); per-edge costs in the order of ``edges`` (default: Euclidean
+            length of the positions); the motion model.
 
         Examples
         --------
@@ -146,7 +176,21 @@ class TransitionSystem:
         loops = np.flatnonzero(e[:, 0] == e[:, 1])
         if loops.size:
             raise InputError(f"edges[{loops[0]}] {e[loops[0]].tolist()} is a self-loop", source=source)
-        e = np.unique(np.sort(e, axis=1), axis=0).reshape(-1, 2)  # unique rows come out sorted
+        costs = None
+        if directed:
+            if edge_costs is not None:
+                given = np.asarray(edge_costs, dtype=float).reshape(-1)
+                if given.shape[0] != e.shape[0] or not np.isfinite(given).all() or (given <= 0).any():
+                    raise InputError(f"edge_costs must be {e.shape[0]} positive numbers", source=source)
+                order = np.lexsort((e[:, 1], e[:, 0]))
+                e, given = e[order], given[order]
+                keep = np.ones(len(e), dtype=bool)
+                keep[1:] = (np.diff(e, axis=0) != 0).any(axis=1)
+                e, costs = e[keep], given[keep]
+            else:
+                e = np.unique(e, axis=0).reshape(-1, 2)
+        else:
+            e = np.unique(np.sort(e, axis=1), axis=0).reshape(-1, 2)  # unique rows come out sorted
         label_list = [frozenset(x) for x in labels]
         if len(label_list) != n:
             raise InputError(f"{len(label_list)} label sets for {n} points", source=source)
@@ -162,12 +206,14 @@ class TransitionSystem:
         position = {s: k for k, s in enumerate(label_sets)}
         label_index = np.array([position[s] for s in label_list], dtype=np.intp)
         return cls(points=pts, edges=e, label_sets=label_sets, label_index=label_index, propositions=props,
-                   region_map=region_map)
+                   region_map=region_map, directed=bool(directed), edge_costs=costs, robot=robot)
 
     @classmethod
-    def from_json_dict(cls, data: Mapping, region_map: RegionMap | None = None) -> TransitionSystem:
+    def from_json_dict(cls, data: Mapping, region_map: RegionMap | None = None,
+                       robot: MotionModel | None = None) -> TransitionSystem:
         """Return the transition system of a ``roadmap`` object of [spec §7] (inverse of
-        :meth:`to_json_dict`). With ``region_map``, AP is the map's and the dimensions must agree."""
+        :meth:`to_json_dict`). With ``region_map``, AP is the map's and the dimensions must agree. With a
+        car-like ``robot`` the points are poses and the edges directed, costed by the robot's paths."""
         source = "roadmap"
         if not isinstance(data, Mapping):
             raise InputError(f"expected an object, got {type(data).__name__}", source=source)
@@ -188,19 +234,28 @@ class TransitionSystem:
         propositions = None
         if region_map is not None:
             propositions = region_map.propositions
-            if points.ndim == 2 and points.shape[1] != region_map.dim:
-                raise InputError(f"points have {points.shape[1]} coordinates, the map has {region_map.dim}",
-                                 source=source)
+            width = region_map.dim + (1 if robot is not None and robot.directed else 0)
+            if points.ndim == 2 and points.shape[1] != width:
+                what = f"the map has {region_map.dim}" + (" (poses: 3)" if width > region_map.dim else "")
+                raise InputError(f"points have {points.shape[1]} coordinates, {what}", source=source)
         try:
             if not isinstance(data["edges"], list):
                 raise ValueError
             edges = np.asarray(data["edges"]) if data["edges"] else np.empty((0, 2), dtype=np.intp)
         except ValueError:  # not a list, or ragged
             raise InputError("edges must be a list of [i, j] vertex pairs", source=source) from None
+        if robot is not None and robot.directed:
+            e = np.asarray(edges, dtype=np.intp).reshape(-1, 2)
+            if e.size and ((e < 0).any() or (e >= len(points)).any() or (e[:, 0] == e[:, 1]).any()):
+                raise InputError("edges must be pairs of distinct vertex indices", source=source)
+            costs = robot.distance(points[e[:, 0]], points[e[:, 1]]) if e.size else np.zeros(0)
+            return cls.from_arrays(points, e, labels, propositions, region_map=region_map, source=source,
+                                   directed=True, edge_costs=costs, robot=robot)
         return cls.from_arrays(points, edges, labels, propositions, region_map=region_map, source=source)
 
     def __repr__(self) -> str:
-        return (f"TransitionSystem({self.num_states} states, {self.num_edges} edges, "
+        kind = "directed " if self.directed else ""
+        return (f"TransitionSystem({self.num_states} states, {self.num_edges} {kind}edges, "
                 f"n={self.points.shape[1]}, label sets {[sorted(s) for s in self.label_sets]})")
 
     def plot(self, ax=None, **kwargs):
@@ -217,8 +272,15 @@ class TransitionSystem:
 
     @property
     def num_edges(self) -> int:
-        """Number of undirected edges (each stands for two transitions of Δ)."""
+        """Number of edges (undirected: each stands for two transitions of Δ; directed: one)."""
         return int(self.edges.shape[0])
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, n) map coordinates of the vertices (a pose's x, y)."""
+        n = self.region_map.dim if self.region_map is not None else (2 if self.robot is not None else
+                                                                     self.points.shape[1])
+        return self.points[:, :n]
 
     @property
     def labels(self) -> list[frozenset[str]]:
@@ -227,19 +289,48 @@ class TransitionSystem:
 
     @cached_property
     def edge_lengths(self) -> np.ndarray:
-        """Euclidean length of each undirected edge."""
+        """Cost of each edge: ``edge_costs`` when given (a car's path length), else the Euclidean length."""
+        if self.edge_costs is not None:
+            return self.edge_costs
         if len(self.edges) == 0:
             return np.zeros(0)
         return np.linalg.norm(self.points[self.edges[:, 1]] - self.points[self.edges[:, 0]], axis=1)
 
     @cached_property
     def adjacency(self) -> sp.csr_matrix:
-        """Symmetric (N, N) CSR matrix with the Euclidean edge lengths as weights."""
+        """(N, N) CSR matrix with the edge costs as weights: symmetric, or one entry per directed edge."""
         n = self.num_states
         i, j = self.edges[:, 0], self.edges[:, 1]
         w = self.edge_lengths
+        if self.directed:
+            return sp.csr_matrix((w, (i, j)), shape=(n, n))
         return sp.csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
                              shape=(n, n))
+
+    def step_costs(self, tails: np.ndarray, heads: np.ndarray) -> np.ndarray:
+        """Cost of each step tails[k] → heads[k], which must be a transition of T (KeyError otherwise).
+
+        Undirected: the Euclidean length of the i < j orientation (the arithmetic of :attr:`edge_lengths`).
+
+        Examples
+        --------
+        >>> ts = TransitionSystem.from_arrays([[0, 0], [3, 4]], [[0, 1]], [["a"], ["b"]])
+        >>> ts.step_costs(np.array([1]), np.array([0])).tolist()
+        [5.0]
+        """
+        tails = np.asarray(tails, dtype=np.int64)
+        heads = np.asarray(heads, dtype=np.int64)
+        u, v = (tails, heads) if self.directed else (np.minimum(tails, heads), np.maximum(tails, heads))
+        n = self.num_states
+        known = self.edges[:, 0].astype(np.int64) * n + self.edges[:, 1]
+        key = u * n + v
+        pos = np.searchsorted(known, key)
+        ok = (pos < len(known)) & (known[np.minimum(pos, len(known) - 1)] == key) if len(known) else \
+            np.zeros(len(key), dtype=bool)
+        if not ok.all():
+            k = int(np.flatnonzero(~ok)[0])
+            raise KeyError(f"{int(tails[k])} -> {int(heads[k])} is not an edge of T")
+        return self.edge_lengths[pos]
 
     def vertices_with(self, proposition: str) -> np.ndarray:
         """Return the sorted indices of the vertices whose label contains ``proposition``."""
@@ -249,8 +340,9 @@ class TransitionSystem:
     # -- exports -----------------------------------------------------------------------------------------
 
     def to_json_dict(self) -> dict:
-        """Return the ``roadmap`` object of [spec §7]: ``points`` (x0 first), ``edges`` (i < j, once),
-        ``labels`` (sorted proposition lists per vertex)."""
+        """Return the ``roadmap`` object of [spec §7]: ``points`` (x0 first; poses for a car, [spec §9]),
+        ``edges`` (i < j, once; directed: every edge [u, v] once), ``labels`` (sorted proposition lists per
+        vertex)."""
         label_lists = [sorted(s) for s in self.label_sets]
         return {
             "points": self.points.tolist(),
@@ -263,7 +355,8 @@ class TransitionSystem:
 
         A counterexample NuSMV gives for ``LTLSPEC !(formula)`` is a trajectory of T that satisfies the
         formula. The model has one state variable over ``0..N-1`` with ``init`` 0; the transitions are a
-        ``TRANS`` case over the adjacency (``next(x) in {...}``); a vertex without edges has no successor
+        ``TRANS`` case over the adjacency (``next(x) in {...}``; a directed system lists each vertex's
+        out-neighbours only); a vertex without edges has no successor
         (``TRUE : FALSE``), so it starts no infinite trajectory, and no self-loop is invented. Each
         proposition is a ``DEFINE``: membership of the state in the set of vertices with that label.
 
@@ -286,7 +379,8 @@ class TransitionSystem:
             var += "_"
         n = self.num_states
         header = [
-            f"-- ltlplan transition system ([PPFM §4.2]): {n} states, {self.num_edges} undirected edges",
+            f"-- ltlplan transition system ([PPFM §4.2]): {n} states, {self.num_edges} "
+            f"{'directed' if self.directed else 'undirected'} edges",
             "-- a counterexample to the LTLSPEC is a trajectory that satisfies the formula ([PPFM §4.3])",
             "MODULE main",
             "VAR",

@@ -1,4 +1,11 @@
-"""Drawing grid-MDP policies: value heat map, policy arrows, start cell, simulated runs ([PPFM Figs. 3–5])."""
+"""Drawing grid-MDP policies: value heat map, policy arrows, start cell, simulated runs ([PPFM Figs. 3–5]).
+
+The figure explains itself: the title names the formula, the probability from q0 and its certified bound;
+the colour bar says what the heat map shows; a legend below the axes (never over the arrows) names the
+start cell, the arrows, the regions' colours and the runs. The start cell q0 is an outline in a colour the
+heat map never uses, so it cannot be read as a value of the colour bar ([PPFM Fig. 3] marks it yellow,
+which in viridis is the value 1).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +15,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
-from matplotlib.patches import Rectangle
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
 
 from ltlplan.mdp.grid import ACTION_DIRECTIONS
 
@@ -16,7 +24,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from ltlplan.mdp.grid import GridMDP
     from ltlplan.mdp.policy import Policy, SimulationResult
 
-START_COLOR = "#ffd700"          # [PPFM Fig. 3]: q0 in yellow
+START_COLOR = "#e6007e"          # q0's outline: magenta, a colour outside viridis (which the values use)
 SATISFIED_COLOR = "#1f77b4"      # [PPFM Fig. 5 (a)]: blue
 VIOLATED_COLOR = "#ff7f0e"
 
@@ -30,7 +38,7 @@ def _extent(mdp: GridMDP) -> tuple[float, float, float, float]:
 
 def plot_grid(mdp: GridMDP, ax: Axes | None = None, *, regions: bool = True, grid_lines: bool = True,
               start: bool = True) -> Axes:
-    """Draw the grid of [PPFM Fig. 3]: the regions, the cell lines and the start cell q0 in yellow."""
+    """Draw the grid of [PPFM Fig. 3]: the regions, the cell lines and the start cell q0 as an outline."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     x0, x1, y0, y1 = _extent(mdp)
@@ -41,8 +49,8 @@ def plot_grid(mdp: GridMDP, ax: Axes | None = None, *, regions: bool = True, gri
     if start:
         i, j = mdp.initial_cell
         hx, hy = mdp.cell_size
-        ax.add_patch(Rectangle((mdp.origin[0] + i * hx, mdp.origin[1] + j * hy), hx, hy,
-                               facecolor=START_COLOR, edgecolor="black", lw=1.0, alpha=0.9, zorder=3))
+        ax.add_patch(Rectangle((mdp.origin[0] + i * hx, mdp.origin[1] + j * hy), hx, hy, facecolor="none",
+                               edgecolor=START_COLOR, lw=2.5, zorder=8, label="start cell q0"))
     nx, ny = mdp.shape
     if grid_lines and max(nx, ny) <= 200:
         xs = np.linspace(x0, x1, nx + 1)
@@ -63,7 +71,8 @@ def plot_values(policy: Policy, ax: Axes | None = None, cmap: str = "viridis", c
     image = ax.imshow(policy.values_grid().T, origin="lower", extent=(x0, x1, y0, y1), cmap=cmap,
                       vmin=0.0, vmax=1.0, alpha=0.55, zorder=1, interpolation="nearest")
     if colorbar:
-        ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="max. probability")
+        ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04,
+                           label="max. probability of the formula from the cell")
     return ax
 
 
@@ -95,8 +104,8 @@ def plot_trajectory(trajectory: dict, ax: Axes, color: str, label: str | None = 
 
 def plot_policy(policy: Policy, ax: Axes | None = None, *, simulation: SimulationResult | None = None,
                 values: bool = True, arrows: bool = True, regions: bool = True, legend: bool = True) -> Axes:
-    """Draw a policy as in [PPFM Figs. 3–5]: regions, value heat map, policy arrows, start cell in yellow
-    and, given a simulation, one satisfying (blue) and one violating (orange) run.
+    """Draw a policy as in [PPFM Figs. 3–5]: regions, value heat map, policy arrows, the start cell and,
+    given a simulation, one satisfying (blue) and one violating (orange) run.
 
     Parameters
     ----------
@@ -108,20 +117,47 @@ def plot_policy(policy: Policy, ax: Axes | None = None, *, simulation: Simulatio
         A :class:`ltlplan.mdp.policy.SimulationResult`; its first satisfying and first violating sample runs
         are drawn.
     values, arrows, regions, legend
-        Which layers to draw.
+        Which layers to draw; the legend goes below the axes.
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import numpy as np
+    >>> from ltlplan.mdp.grid import grid_mdp_from_labels
+    >>> from ltlplan.mdp.policy import synthesize
+    >>> mdp = grid_mdp_from_labels(np.array([[0], [1]]), [frozenset({"free"}), frozenset({"goal1"})])
+    >>> ax = plot_policy(synthesize(mdp, "F goal1"))
+    >>> [t.get_text() for t in ax.get_legend().get_texts()]
+    ['start cell q0', 'policy action']
     """
     if ax is None:
-        _, ax = plt.subplots(figsize=(7, 6))
+        _, ax = plt.subplots(figsize=(7, 7.5))
     mdp = policy.mdp
     plot_grid(mdp, ax=ax, regions=regions)
     if values:
         plot_values(policy, ax=ax)
     if arrows:
         plot_arrows(policy, ax=ax)
+    handles: list = [Line2D([], [], marker="s", ms=11, mfc="none", mec=START_COLOR, mew=2.5, ls="none",
+                            label="start cell q0")]
+    if arrows and mdp.num_states <= 4000:
+        handles.append(Line2D([], [], marker=r"$\rightarrow$", ms=12, color="black", ls="none",
+                              label="policy action"))
+    if regions and mdp.region_map is not None:
+        from ltlplan.viz.regions import region_color
+
+        kinds: dict[str, str] = {}
+        for region in mdp.region_map.regions:
+            color = region_color(region)
+            name = ("obstacle" if "obstacle" in region.labels else
+                    "goal" if any(lab.startswith("goal") for lab in region.labels) else "other")
+            kinds.setdefault(f"{name} region", color)
+        handles += [Patch(facecolor=c, edgecolor="black", alpha=0.6, label=n) for n, c in kinds.items()]
     if simulation is not None:
         good = simulation.trajectory("satisfied")
         bad = simulation.trajectory("violated")
@@ -129,7 +165,15 @@ def plot_policy(policy: Policy, ax: Axes | None = None, *, simulation: Simulatio
             plot_trajectory(good, ax, SATISFIED_COLOR, "satisfying run")
         if bad is not None:
             plot_trajectory(bad, ax, VIOLATED_COLOR, "violating run")
-        if legend and (good is not None or bad is not None):
-            ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
-    ax.set_title(f"Pmax[{policy.formula}] = {policy.probability:.4f} (±{policy.epsilon:.0e})", fontsize=10)
+        handles += [h for h in ax.get_lines() if h.get_label() in ("satisfying run", "violating run")]
+        if good is not None or bad is not None:
+            handles.append(Line2D([], [], marker="X", ms=9, color="0.3", ls="none", label="end of a run"))
+    if legend:
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, fontsize=8,
+                  frameon=False)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    i, j = mdp.initial_cell
+    ax.set_title(f"Pmax[{policy.formula}] from q0 = cell ({i}, {j}): {policy.probability:.4f} "
+                 f"(certified ±{policy.epsilon:.0e})", fontsize=10)
     return ax

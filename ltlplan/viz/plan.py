@@ -34,10 +34,31 @@ def _arrows(ax: Axes, path: np.ndarray, color: str, size: float) -> None:
               zorder=7)
 
 
+def _label_regions(ax: Axes, region_map) -> None:
+    """Write each non-obstacle region's labels (goal1, …) inside it: what the formula talks about."""
+    obstacle = getattr(region_map, "obstacle_label", "obstacle")
+    for region in region_map.regions:
+        if obstacle in region.labels or not region.labels:
+            continue
+        if region.box is not None:
+            (bx0, bx1), (by0, by1) = np.asarray(region.box)[:2]
+            anchor = ((bx0 + bx1) / 2, (by0 + by1) / 2)
+        elif region.geometry is not None:
+            point = region.geometry.representative_point()
+            anchor = (point.x, point.y)
+        else:
+            continue
+        ax.text(*anchor, ", ".join(sorted(region.labels)), ha="center", va="center", fontsize=8, zorder=3)
+
+
 def plot_plan(plan: Plan, ax: Axes | None = None, *, show_roadmap: bool = True,
               prefix_color: str = "tab:cyan", cycle_color: str = "tab:blue", linewidth: float = 2.0,
-              arrow_size: float | None = None, title: bool = True) -> Axes:
+              arrow_size: float | None = None, title: bool = True, legend: bool = True) -> Axes:
     """Draw a plan as [PPFM Fig. 2 (f)]: regions, the roadmap faint, the prefix and the cycle with arrows.
+
+    Regions are marked by their labels (``goal1``, …: the propositions of the formula), not by their
+    names. For a car-like robot ([spec §9]) each step is drawn along its Dubins / Reeds–Shepp curve and
+    every visited pose gets a short arrow along its heading.
 
     Parameters
     ----------
@@ -55,7 +76,10 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, show_roadmap: bool = True,
     arrow_size
         Length of the direction arrows in data units; default 3.5 % of the drawing's extent.
     title
-        Put the formula and the cost (or "no plan") in the title.
+        Put the formula and the cost (or "no plan") in the title; for n > 2 also the note that the
+        drawing is the projection on the first two axes.
+    legend
+        Add a legend: prefix (dashed), cycle (solid), the cycle's entry, x0.
 
     Returns
     -------
@@ -67,37 +91,71 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, show_roadmap: bool = True,
     >>> matplotlib.use("Agg")
     >>> from ltlplan.planning.planner import plan
     >>> ax = plot_plan(plan("fig1", "G(!obstacle & F goal1 & F goal2 & F goal3)", samples=150, seed=1))
-    >>> len(ax.lines) >= 2
-    True
+    >>> len(ax.lines) >= 2, sorted(t.get_text() for t in ax.get_legend().get_texts())
+    (True, ['$x_0$', 'cycle', 'cycle entry', 'prefix'])
     """
+    from matplotlib.lines import Line2D
+
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     ts = plan.transition_system
+    region_map = ts.region_map
     if show_roadmap:
         plot_roadmap(ts, ax=ax, edge_alpha=0.15, edge_color="0.5", edge_width=0.4,
-                     vertex_size=float(np.clip(600.0 / max(ts.num_states, 1), 0.1, 4.0)))
-    elif ts.region_map is not None:
+                     vertex_size=float(np.clip(600.0 / max(ts.num_states, 1), 0.1, 4.0)), region_names=False)
+    elif region_map is not None:
         from ltlplan.viz.regions import plot_region_map
 
-        plot_region_map(ts.region_map, ax=ax)
+        plot_region_map(region_map, ax=ax, show_names=False)
+    if region_map is not None:
+        _label_regions(ax, region_map)
+    handles: list = []
     if plan.found:
-        xy = ts.points[:, :2]
-        cycle = xy[np.concatenate([plan.cycle_states, plan.cycle_states[:1]])]
-        prefix = xy[np.concatenate([plan.prefix_states, plan.cycle_states[:1]])] if len(plan.prefix_states) \
-            else xy[:0]
+        xy = ts.positions[:, :2]
         if arrow_size is None:
             extent = np.ptp(xy, axis=0).max() if len(xy) > 1 else 1.0
             arrow_size = 0.035 * float(extent or 1.0)
+        k = len(plan.prefix_states)
+        if ts.robot is not None:
+            lines = [line[:, :2] for line in plan.step_paths()]
+            prefix = np.concatenate(lines[:k]) if k else xy[:0]
+            cycle = np.concatenate(lines[k:])
+        else:
+            cycle = xy[np.concatenate([plan.cycle_states, plan.cycle_states[:1]])]
+            prefix = xy[np.concatenate([plan.prefix_states, plan.cycle_states[:1]])] if k else xy[:0]
         if len(prefix):
             ax.plot(prefix[:, 0], prefix[:, 1], "--", color=prefix_color, lw=linewidth, zorder=6,
                     label="prefix")
-            _arrows(ax, prefix, prefix_color, arrow_size)
+            handles.append(Line2D([], [], ls="--", color=prefix_color, lw=linewidth, label="prefix"))
         ax.plot(cycle[:, 0], cycle[:, 1], "-", color=cycle_color, lw=linewidth, zorder=6, label="cycle")
-        _arrows(ax, cycle, cycle_color, arrow_size)
+        handles.append(Line2D([], [], ls="-", color=cycle_color, lw=linewidth, label="cycle"))
+        if ts.robot is not None:
+            walk = np.concatenate([plan.prefix_states, plan.cycle_states])
+            poses = ts.points[walk]
+            colors = [prefix_color] * k + [cycle_color] * len(plan.cycle_states)
+            ax.quiver(poses[:, 0], poses[:, 1], np.cos(poses[:, 2]), np.sin(poses[:, 2]), color=colors,
+                      angles="xy", scale_units="xy", scale=1.0 / arrow_size, width=0.004, zorder=7)
+        else:
+            if len(prefix):
+                _arrows(ax, prefix, prefix_color, arrow_size)
+            _arrows(ax, cycle, cycle_color, arrow_size)
         ax.plot(xy[plan.cycle_states[:1], 0], xy[plan.cycle_states[:1], 1], "o", color=cycle_color, ms=6,
                 zorder=8, label="cycle entry")
+        handles.append(Line2D([], [], ls="none", marker="o", color=cycle_color, ms=6, label="cycle entry"))
+    if region_map is not None:
+        handles.append(Line2D([], [], ls="none", marker="*", color="black", ms=10, label="$x_0$"))
+    if legend and handles:
+        # Below the axes, where it hides no region.
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=len(handles),
+                  fontsize=7, frameon=False)
     if title:
         what = f"cost {plan.cost:.3f}" + ("" if plan.optimal else f" (lower bound {plan.lower_bound:.3f})") \
             if plan.found else "no satisfying lasso"
-        ax.set_title(f"{plan.formula}\n{what}", fontsize=9)
+        if ts.robot is not None:
+            what += f", {ts.robot.name} ρ = {ts.robot.turning_radius:g}"
+        note = ""
+        dim = region_map.dim if region_map is not None else ts.points.shape[1]
+        if dim > 2 and ts.robot is None:
+            note = f"\nprojection on the first two of {dim} axes"
+        ax.set_title(f"{plan.formula}\n{what}{note}", fontsize=9)
     return ax

@@ -12,13 +12,16 @@ from ltlplan.world.regions import RegionMap
 
 def plot_roadmap(ts: TransitionSystem, ax: Axes | None = None, region_map: RegionMap | None = None, *,
                  edge_alpha: float = 0.35, edge_color: str = "0.25", edge_width: float = 0.6,
-                 show_vertices: bool = True, vertex_size: float | None = None) -> Axes:
+                 show_vertices: bool = True, vertex_size: float | None = None,
+                 region_names: bool = True) -> Axes:
     """Draw the roadmap of [PPFM §4.1] (Fig. 1, Fig. 2): the map, the edges and the vertices.
 
     All edges are one ``Line2D`` whose segments are separated by NaN breaks: matplotlib builds and draws
     that in ~4 s for fig1's 843,000 edges at m = 10⁵, where a ``LineCollection`` (one ``Path`` per segment)
     takes ~15 s. Overlapping edges therefore do not darken each other. Above 20,000 edges they are
     rasterized in vector outputs (PDF, SVG). For n > 2 the projection on the first two coordinates is drawn.
+    A car-like roadmap ([spec §9]) is drawn with each directed edge as the chord between its poses (the
+    curves themselves are drawn for plans, :func:`ltlplan.viz.plan.plot_plan`).
 
     Parameters
     ----------
@@ -35,6 +38,8 @@ def plot_roadmap(ts: TransitionSystem, ax: Axes | None = None, region_map: Regio
         Draw the vertices as dots (black); without a map, x0 as a larger blue dot (the map marks x0).
     vertex_size
         Marker area of the vertices; default shrinks with the number of vertices.
+    region_names
+        Write the regions' names on the map.
 
     Returns
     -------
@@ -46,8 +51,8 @@ def plot_roadmap(ts: TransitionSystem, ax: Axes | None = None, region_map: Regio
     if region_map is not None:
         from ltlplan.viz.regions import plot_region_map
 
-        plot_region_map(region_map, ax=ax)
-    xy = ts.points[:, :2]
+        plot_region_map(region_map, ax=ax, show_names=region_names)
+    xy = ts.positions[:, :2]
     if len(ts.edges):
         breaks = np.full((len(ts.edges), 1, 2), np.nan)
         path = np.concatenate([xy[ts.edges], breaks], axis=1).reshape(-1, 2)

@@ -1,8 +1,12 @@
 """The world: what the robot plans in, before any abstraction.
 
-* :mod:`~ltlplan.world.regions` — :class:`RegionMap`: the box D, labelled regions, ``label(x)`` and the
-  simple-edge rule [PPFM §4.1.3] (docs/specification.md §1–§2);
-* :mod:`~ltlplan.world.scenario` — reading and validating scenario files (YAML/JSON);
+* :mod:`~ltlplan.world.regions` — :class:`RegionMap`: the box D, labelled regions and ``label(x)``
+  ([spec §1]);
+* :mod:`~ltlplan.world.simple_edges` — the simple-edge rule [PPFM §4.1.3] ([spec §2]): an exact reference
+  and the vectorized batch test that roadmaps use;
+* :mod:`~ltlplan.world.scenario` — reading and validating scenario files (YAML/JSON, [spec §1]);
+* :mod:`~ltlplan.world.occupancy` and :mod:`~ltlplan.world.maps` — occupancy-grid maps (ROS map_server /
+  Nav2, MovingAI), masks and a disk footprint turned into a :class:`RegionMap` ([spec §8]);
 * :mod:`~ltlplan.world.builtins` — the built-in scenarios (``fig1``, ``fig3``, benchmark maps).
 
 Everything downstream (roadmaps, grid MDPs, plots) reads a :class:`RegionMap` and nothing else of this
@@ -16,4 +20,7 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "RegionMap": "ltlplan.world.regions",
     "load_scenario": "ltlplan.world.scenario",
     "builtins": "ltlplan.world.builtins:",
+    "RasterMap": "ltlplan.world.maps",
+    "OccupancyGrid": "ltlplan.world.occupancy",
+    "read_grid": "ltlplan.world.occupancy",
 })

@@ -1,7 +1,8 @@
-"""Built-in scenarios, shipped as package data in ``ltlplan/data`` ([PPFM Fig. 1] and Fig. 3).
+"""Built-in scenarios, shipped as package data in ``ltlplan/world/data`` ([PPFM Fig. 1], Fig. 3, a depot).
 
 The report publishes no coordinates for its figures: the built-ins are reconstructions drawn after the
-figures' descriptions (see ``docs/scenarios.md``).
+figures' descriptions (see ``docs/scenarios.md``). ``depot`` plans on a real Nav2 occupancy-grid map
+(``data/maps/``, from ros-navigation/navigation2, Apache-2.0; see ``docs/maps.md``).
 
 Examples
 --------
@@ -25,7 +26,7 @@ _SUFFIXES = {".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
 def _data_files() -> dict[str, resources.abc.Traversable]:
     folder = resources.files("ltlplan.world") / "data"
-    out = {}
+    out: dict[str, resources.abc.Traversable] = {}
     for entry in folder.iterdir():
         suffix = "." + entry.name.rsplit(".", 1)[-1] if "." in entry.name else ""
         if entry.is_file() and suffix in _SUFFIXES:
@@ -53,12 +54,19 @@ def load(name: str) -> RegionMap:
     entry = files[name]
     fmt = _SUFFIXES["." + entry.name.rsplit(".", 1)[-1]]
     data = parse_scenario_text(entry.read_text(encoding="utf-8"), entry.name, fmt)
-    return region_map_from_dict(data, source=entry.name, default_name=name)
+    # Built-ins on a map ([spec §8]) name their map files relative to the data folder.
+    with resources.as_file(resources.files("ltlplan.world") / "data") as folder:
+        return region_map_from_dict(data, source=entry.name, default_name=name, base_dir=folder)
 
 
 def fig1() -> RegionMap:
     """Return our reconstruction of [PPFM Fig. 1]: the unit square, 5 obstacles, goals goal1-3 [PPFM §4.4]."""
     return load("fig1")
+
+
+def depot() -> RegionMap:
+    """Return the depot on its real occupancy-grid map ([spec §8]): docks, a charger, keepout zones."""
+    return load("depot")
 
 
 def fig3() -> RegionMap:

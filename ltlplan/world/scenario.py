@@ -8,6 +8,7 @@ refused with one :class:`~ltlplan.errors.InputError` whose message names the fil
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -23,8 +24,9 @@ import yaml
 from ltlplan.errors import InputError
 from ltlplan.world.regions import Region, RegionMap
 
+# The one definition of a proposition name's syntax ([spec §1]); automata and transys import it.
 PROPOSITION_PATTERN = r"[A-Za-z_][A-Za-z0-9_]*"
-_PROPOSITION = re.compile(PROPOSITION_PATTERN + r"\Z")
+PROPOSITION_RE = re.compile(PROPOSITION_PATTERN + r"\Z")
 # Spot reads these as operators or constants, and splits any name that starts with F, G or X into a
 # unary operator and the rest ("Goal" is G(oal)), so none of them can name a proposition.
 _SPOT_WORDS = frozenset({"U", "R", "W", "M", "V", "xor"})
@@ -33,9 +35,18 @@ _SPOT_PREFIXES = ("F", "G", "X")
 
 TOP_KEYS = ("name", "bounds", "initial", "free_label", "regions")
 REQUIRED_TOP_KEYS = ("bounds", "initial", "regions")
+# A scenario on an occupancy-grid map ([spec §8]): D is the map's extent, zones are optional.
+MAP_KEYS = ("map", "map_resolution", "unknown", "robot_radius", "obstacle_label", "masks")
 REGION_KEYS = ("name", "labels", "polygon", "box", "holes")
 # A float literal as YAML 1.1 fails to read it ("1e-3" has no dot, so PyYAML keeps it a string).
 _NUMBER_TEXT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
+# Largest |coordinate| of D ([spec §1]). Squared distances (OMPL, the PRM radius), areas and the products
+# of the exact simple-edge test stay far from float overflow (1e9² · n ≪ 1.8e308), and 1e9 length units
+# are more than any robot's workspace (in metres, twice the distance to the Moon).
+MAX_COORDINATE = 1e9
+# Smallest extent of D relative to its largest |coordinate|: the rounding tolerance of the simple-edge
+# test, 1e-9 of D's size, must stay well above the float resolution there (2.2e-16 · |coordinate|).
+MIN_RELATIVE_EXTENT = 1e-6
 # Polygons whose intersection has less area than this fraction of the smaller one only share boundary:
 # decimal coordinates drawn on a common edge may be off by rounding.
 _OVERLAP_RTOL = 1e-9
@@ -57,7 +68,7 @@ def proposition_problem(name: Any) -> str | None:
     """
     if not isinstance(name, str):
         return f"{name!r} is not a name (expected text matching {PROPOSITION_PATTERN})"
-    if not _PROPOSITION.match(name):
+    if not PROPOSITION_RE.match(name):
         return f"{name!r} is not a valid proposition name (it must match {PROPOSITION_PATTERN})"
     if name.lower() in _SPOT_CONSTANTS:
         return f"{name!r} is a constant in Spot's LTL syntax"
@@ -170,13 +181,13 @@ def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
         raise InputError(f"cannot read file: {reason}", label) from None
     fmt = "json" if path.suffix.lower() == ".json" else "yaml"
     data = parse_scenario_text(text, label, fmt)
-    return region_map_from_dict(data, source=label, default_name=path.stem)
+    return region_map_from_dict(data, source=label, default_name=path.stem, base_dir=path.parent)
 
 
 # ---------------------------------------------------------------------------------------- validation
 
 
-def _number(value: Any, entry: str, source: str) -> float:
+def number(value: Any, entry: str, source: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | str):
         raise InputError(f"{entry}: expected a number, got {value!r}", source)
     if isinstance(value, str):
@@ -202,7 +213,7 @@ def _points(value: Any, entry: str, source: str, dim: int) -> np.ndarray:
         coords = _list(row, f"{entry}[{i}]", source, f"a point [{', '.join('xyz'[:dim])}]")
         if len(coords) != dim:
             raise InputError(f"{entry}[{i}]: a point needs {dim} coordinates, got {len(coords)}", source)
-        out[i] = [_number(c, f"{entry}[{i}][{j}]", source) for j, c in enumerate(coords)]
+        out[i] = [number(c, f"{entry}[{i}][{j}]", source) for j, c in enumerate(coords)]
     return out
 
 
@@ -216,7 +227,7 @@ def _intervals(value: Any, entry: str, source: str, dim: int | None) -> np.ndarr
         pair = _list(row, f"{entry}[{d}]", source, "a [low, high] pair")
         if len(pair) != 2:
             raise InputError(f"{entry}[{d}]: expected a [low, high] pair, got {len(pair)} values", source)
-        lo, hi = (_number(c, f"{entry}[{d}][{j}]", source) for j, c in enumerate(pair))
+        lo, hi = (number(c, f"{entry}[{d}][{j}]", source) for j, c in enumerate(pair))
         if not lo < hi:
             raise InputError(f"{entry}[{d}]: low {lo:g} must be less than high {hi:g}", source)
         out[d] = lo, hi
@@ -275,7 +286,7 @@ def _region(data: Any, k: int, dim: int, source: str) -> Region:
         if "holes" in data:
             raise InputError(f"{entry}: 'holes' is only allowed with 'polygon'", source)
         box = _intervals(data["box"], f"{entry}: box", source, dim)
-        return Region.from_box(name, labels, box)
+        return Region.from_box(str(name), labels, box)
     if dim != 2:
         raise InputError(f"{entry}: 'polygon' needs a 2-D scenario, this one is {dim}-D (use 'box')", source)
     shell = _ring(data["polygon"], f"{entry}: polygon", source)
@@ -290,14 +301,15 @@ def _region(data: Any, k: int, dim: int, source: str) -> Region:
         for i in range(j):
             if shapely.area(shapely.intersection(hp, hole_polys[i])) > 0.0:
                 raise InputError(f"{entry}: holes[{j}] overlaps holes[{i}]", source)
-    region = Region.from_polygon(name, labels, shell, holes)
+    region = Region.from_polygon(str(name), labels, shell, holes)
     if not shapely.is_valid(region.geometry):
         reason = shapely.is_valid_reason(region.geometry)
         raise InputError(f"{entry}: polygon with its holes is invalid ({reason})", source)
     return region
 
 
-def region_map_from_dict(data: Any, source: str = "scenario", default_name: str = "") -> RegionMap:
+def region_map_from_dict(data: Any, source: str = "scenario", default_name: str = "",
+                         base_dir: str | os.PathLike | None = None) -> RegionMap:
     """Validate a parsed scenario mapping and return its RegionMap ([PPFM §3]; [spec §1]).
 
     Parameters
@@ -309,6 +321,9 @@ def region_map_from_dict(data: Any, source: str = "scenario", default_name: str 
         Name used in messages (the file name).
     default_name
         ``RegionMap.name`` when the mapping has no ``name``.
+    base_dir
+        Folder that a ``map:`` path ([spec §8]) is relative to: the scenario file's folder (the current
+        folder when None).
 
     Returns
     -------
@@ -327,25 +342,46 @@ def region_map_from_dict(data: Any, source: str = "scenario", default_name: str 
     if not isinstance(data, Mapping):
         raise InputError(f"expected a mapping with keys {', '.join(REQUIRED_TOP_KEYS)}, "
                          f"got {type(data).__name__}", source)
-    _check_keys(data, TOP_KEYS, REQUIRED_TOP_KEYS, "", source)
+    on_map = "map" in data
+    if on_map:
+        if "bounds" in data:
+            raise InputError("bounds: not allowed with 'map' (D is the map's extent)", source)
+        _check_keys(data, tuple(k for k in TOP_KEYS if k != "bounds") + MAP_KEYS, ("map", "initial"), "",
+                    source)
+    else:
+        extra = [k for k in MAP_KEYS if k in data]
+        if extra:
+            raise InputError(f"{extra[0]}: only allowed together with 'map' (an occupancy-grid map)", source)
+        _check_keys(data, TOP_KEYS, REQUIRED_TOP_KEYS, "", source)
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise InputError(f"name: expected text, got {name!r}", source)
-    bounds = _intervals(data["bounds"], "bounds", source, None)
+    if on_map:
+        bounds = np.array([[-MAX_COORDINATE, MAX_COORDINATE]] * 2)   # the map's extent is checked later
+    else:
+        bounds = _intervals(data["bounds"], "bounds", source, None)
+        check_bounds(bounds, source)
     dim = bounds.shape[0]
     if dim < 2:
         raise InputError(f"bounds: has {dim} rows; the configuration space needs n >= 2 dimensions", source)
     initial = _list(data["initial"], "initial", source, f"a point with {dim} coordinates")
+    heading = None
+    if dim == 2 and len(initial) == 3:
+        # A car-like robot's pose (x, y, θ) ([spec §9]); the point robot ignores θ.
+        heading = number(initial[2], "initial[2]", source)
+        if not -math.pi <= heading < math.pi:
+            raise InputError(f"initial[2]: the heading {heading} is not in [-pi, pi)", source)
+        initial = initial[:2]
     if len(initial) != dim:
         raise InputError(f"initial: has {len(initial)} coordinates but bounds has {dim} rows", source)
-    x0 = np.array([_number(c, f"initial[{d}]", source) for d, c in enumerate(initial)])
+    x0 = np.array([number(c, f"initial[{d}]", source) for d, c in enumerate(initial)])
     if np.any(x0 < bounds[:, 0]) or np.any(x0 > bounds[:, 1]):
         raise InputError(f"initial: x0 = {x0.tolist()} lies outside the bounds D = {bounds.tolist()}", source)
     free_label = data.get("free_label", "free")
     problem = proposition_problem(free_label)
     if problem:
         raise InputError(f"free_label: {problem}", source)
-    raw = _list(data["regions"], "regions", source, "a list of regions")
+    raw = _list(data.get("regions", []), "regions", source, "a list of regions")
     regions = tuple(_region(r, k, dim, source) for k, r in enumerate(raw))
     first: dict[str, int] = {}
     for k, region in enumerate(regions):
@@ -353,16 +389,52 @@ def region_map_from_dict(data: Any, source: str = "scenario", default_name: str 
             raise InputError(f"regions[{k}] ({region.name}): duplicate region name "
                              f"(also regions[{first[region.name]}])", source)
         first[region.name] = k
+    if on_map:
+        _check_overlaps(regions, source)
+        from ltlplan.world.maps import region_map_from_map
+
+        # Polygons only: a zone box becomes its polygon, since mask and obstacle pieces are cut out of it.
+        zones = tuple(Region(r.name, r.labels, geometry=r.geometry) for r in regions)
+        derived = region_map_from_map(data, source, None if base_dir is None else Path(base_dir), zones, x0,
+                                      free_label, name)
+        # RegionMap is frozen: a copy with the heading (nothing is cached on it yet).
+        return derived if heading is None else dataclasses.replace(derived, initial_heading=heading)
     _check_inside(regions, bounds, source)
     _check_overlaps(regions, source)
     return RegionMap(bounds=bounds, initial=x0, regions=regions, free_label=free_label, name=name,
-                     source=source)
+                     source=source, initial_heading=heading)
+
+
+def check_bounds(bounds: np.ndarray, source: str) -> None:
+    """Refuse a box D that floats cannot handle: |coordinate| > 1e9, or an extent below 1e-6 of it.
+
+    Raises
+    ------
+    InputError
+        Naming ``bounds`` and the row.
+
+    Examples
+    --------
+    >>> check_bounds(np.array([[0.0, 1e300], [0.0, 1.0]]), "s.yaml")
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: s.yaml: bounds[0]: |coordinate| 1e+300 exceeds the limit 1e+09 ...
+    """
+    for d, (lo, hi) in enumerate(bounds):
+        big = max(abs(lo), abs(hi))
+        if big > MAX_COORDINATE:
+            raise InputError(f"bounds[{d}]: |coordinate| {big:g} exceeds the limit {MAX_COORDINATE:g} "
+                             "(larger values overflow distance arithmetic; choose a smaller unit)", source)
+        if hi - lo < MIN_RELATIVE_EXTENT * big:
+            raise InputError(f"bounds[{d}]: extent {hi - lo:g} is below {MIN_RELATIVE_EXTENT:g} of the "
+                             f"coordinates' size {big:g} (floats cannot resolve it; shift the origin)",
+                             source)
 
 
 def _check_inside(regions: tuple[Region, ...], bounds: np.ndarray, source: str) -> None:
     dbox = shapely.box(bounds[0, 0], bounds[1, 0], bounds[0, 1], bounds[1, 1]) if len(bounds) == 2 else None
     for k, region in enumerate(regions):
-        if region.is_box:
+        if region.box is not None:
             inside = bool(np.all((region.box[:, 0] >= bounds[:, 0]) & (region.box[:, 1] <= bounds[:, 1])))
         else:
             inside = bool(shapely.covers(dbox, region.geometry))
@@ -393,9 +465,10 @@ def region_map_to_dict(region_map: RegionMap) -> dict:
     regions = []
     for region in region_map.regions:
         entry: dict[str, Any] = {"name": region.name, "labels": sorted(region.labels)}
-        if region.is_box:
+        if region.box is not None:
             entry["box"] = region.box.tolist()
         else:
+            assert region.geometry is not None
             entry["polygon"] = np.asarray(region.geometry.exterior.coords)[:-1].tolist()
             if region.geometry.interiors:
                 entry["holes"] = [np.asarray(h.coords)[:-1].tolist() for h in region.geometry.interiors]

@@ -1,0 +1,148 @@
+"""``ltlplan plan``: a trajectory on a PRM roadmap ([PPFM §4]; [spec §3, §4, §7]).
+
+Exit status 0 when a plan was found, 1 when none exists on the roadmap (the JSON, with ``"found": false``
+and the roadmap, is still written), 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ltlplan.cli.common import (
+    EXIT_NOT_FOUND,
+    EXIT_OK,
+    FIGURE_SUFFIXES,
+    Context,
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+    seed,
+)
+from ltlplan.errors import InputError
+
+DEFAULT_SAMPLES = 100
+
+# Library parameter → option, so that messages (and size refusals) name what the user types.
+OPTIONS = {"samples": "--samples", "radius": "--radius", "seed": "--seed", "sampler": "--sampler",
+           "search_budget": "--search-budget", "max_samples": "--max-samples", "formula": "--formula",
+           "robot": "--robot", "turning_radius": "--turning-radius", "smv": "--smv",
+           "waypoints": "--waypoints"}
+MEMORY_ADVICE = "lower --samples or --radius"
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` subcommand."""
+    p = commands.add_parser("plan", help="plan a trajectory on a PRM roadmap ([PPFM §4])")
+    p.add_argument("scenario", help="scenario file (YAML or JSON) or a built-in name (fig1, fig3)")
+    p.add_argument("--formula", required=True, help="LTL formula in Spot syntax")
+    p.add_argument("--samples", type=nonnegative_int, default=None,
+                   help=f"number of samples m (default {DEFAULT_SAMPLES}; not with --until-found)")
+    p.add_argument("--radius", type=positive_float, default=0.2, help="connection radius r (default 0.2)")
+    p.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
+    p.add_argument("--sampler", choices=("uniform", "guided"), default="uniform")
+    p.add_argument("--robot", choices=("point", "dubins", "reeds-shepp"), default="point",
+                   help="point (straight edges), or a car: dubins (forward only), reeds-shepp (forward and "
+                        "reverse); cars need --turning-radius and a 2-D scenario")
+    p.add_argument("--turning-radius", type=positive_float, default=None, metavar="RHO",
+                   help="turning radius of --robot dubins / reeds-shepp")
+    p.add_argument("--search-budget", type=nonnegative_float, default=None, metavar="SECONDS",
+                   help="stop the lasso search after this long with the best plan and a lower bound")
+    p.add_argument("--until-found", action="store_true",
+                   help="grow the roadmap in batches until a plan exists or --max-samples is spent")
+    p.add_argument("--max-samples", type=positive_int, default=None,
+                   help="sample budget of --until-found (default 10000)")
+    p.add_argument("--json", metavar="OUT.json",
+                   help="the plan and its roadmap as JSON ('-': standard output)")
+    p.add_argument("--plot", metavar="OUT.png", help="a figure of the plan (.png, .pdf or .svg)")
+    p.add_argument("--smv", metavar="OUT.smv", help="the roadmap as a NuSMV model with LTLSPEC !(formula)")
+    p.add_argument("--waypoints", metavar="OUT.yaml",
+                   help="the plan as poses (x, y, yaw) in the map frame: prefix, then one pass of the cycle")
+    p.set_defaults(run=run, options=OPTIONS, memory_advice=MEMORY_ADVICE)
+
+
+def _planner_arguments(args: argparse.Namespace) -> dict[str, Any]:
+    if args.until_found:
+        if args.samples is not None:
+            raise InputError("does not apply with --until-found, which grows the roadmap in batches up to "
+                             "--max-samples; give one or the other", source="--samples")
+        return dict(until_found=True, max_samples=10_000 if args.max_samples is None else args.max_samples)
+    if args.max_samples is not None:
+        raise InputError("applies only with --until-found", source="--max-samples")
+    return dict(samples=DEFAULT_SAMPLES if args.samples is None else args.samples)
+
+
+def run(args: argparse.Namespace, ctx: Context) -> int:
+    """Run ``ltlplan plan``."""
+    kwargs = _planner_arguments(args)
+    out = ctx.outputs
+    json_out = out.add("--json", args.json, stdout=True)
+    plot_out = out.add("--plot", args.plot, suffixes=FIGURE_SUFFIXES)
+    smv_out = out.add("--smv", args.smv)
+    waypoints_out = out.add("--waypoints", args.waypoints)
+    out.add_input(args.scenario, "the scenario file")
+    out.prepare()
+
+    from ltlplan.planning.planner import plan
+    from ltlplan.world.scenario import load_scenario
+
+    ctx.stage("reading the scenario")
+    with out.reading("read by the scenario"):
+        region_map = load_scenario(args.scenario)
+    if waypoints_out and region_map.dim != 2:
+        raise InputError(f"waypoints are poses in a planar map frame; this scenario is {region_map.dim}-D",
+                         source="--waypoints")
+    what = ("growing the roadmap until a plan exists" if args.until_found
+            else f"roadmap of {kwargs['samples']} samples, product and lasso search")
+    ctx.stage(what)
+    result = plan(region_map, args.formula, radius=args.radius, seed=args.seed, sampler=args.sampler,
+                  search_budget=args.search_budget, robot=args.robot, turning_radius=args.turning_radius,
+                  **kwargs)
+    ctx.stage("writing the outputs")
+    # Everything that can still refuse the input (NuSMV keywords in --smv) runs before any output is staged.
+    smv_text = result.transition_system.to_smv(args.formula) if smv_out else None
+    waypoints_text = None
+    if waypoints_out and not result.found:
+        # No plan, no waypoints; the outputs of a run appear together or not at all, so none is written.
+        print_plan(result, ctx)
+        ctx.say(f"no plan, so no waypoints: nothing written ({', '.join(out.given_paths())})")
+        out.withdraw()
+        return EXIT_NOT_FOUND
+    if waypoints_out:
+        from ltlplan.planning.waypoints import waypoints_yaml
+
+        waypoints_text = waypoints_yaml(result)
+    print_plan(result, ctx)
+    if json_out:
+        out.write_json(json_out, result.to_json_dict())
+    if smv_out:
+        assert smv_text is not None
+        out.write_text(smv_out, smv_text)
+    if waypoints_out:
+        assert waypoints_text is not None
+        out.write_text(waypoints_out, waypoints_text)
+    if plot_out:
+        out.write_figure(plot_out, lambda ax: result.plot(ax=ax))
+    return EXIT_OK if result.found else EXIT_NOT_FOUND
+
+
+def print_plan(result: Any, ctx: Context) -> None:
+    """Print the summary of a Plan: roadmap size, the anytime mode's outcome, the plan and its timings."""
+    ts = result.transition_system
+    ctx.say(f"roadmap: {ts.num_states} vertices, {len(ts.edges)} edges")
+    anytime = ts.stats.get("until_found")
+    if anytime is not None:
+        needed = anytime["samples_needed"]
+        why = ("; no roadmap of this map can satisfy the formula (decided by its automaton, no samples drawn)"
+               if anytime.get("stopped") == "automaton" else "")
+        ctx.say(f"until found: {'no plan within' if needed is None else f'a plan exists after {needed} of'} "
+                f"at most {anytime['max_samples']} samples{why}")
+    if not result.found:
+        ctx.say(f"no satisfying trajectory on this roadmap for {result.formula!r}")
+        return
+    status = "optimal" if result.optimal else f"best found, optimum >= {result.lower_bound:.6g}"
+    ctx.say(f"plan: prefix {len(result.prefix_states)} states, cycle {len(result.cycle_states)} states, "
+            f"cost {result.cost:.6g} ({status})")
+    seconds = ", ".join(f"{k} {v:.3f}s" for k, v in result.seconds.items())
+    ctx.say(f"seconds: {seconds}")

@@ -1,0 +1,617 @@
+"""Samples versus success: how many PRM samples uniform and LTL-guided sampling need ([PPFM §4.1.1, §4.3]).
+
+For every case (a scenario with its formula and radius) × sampler × m × seed, :func:`run_task` builds the
+roadmap of [PPFM §4.1] with m samples, searches the cheapest accepting lasso of T × B ([PPFM §4.3]), checks
+the plan with :meth:`~ltlplan.planning.plan.Plan.verify`, and returns one row. :func:`summarize` turns the
+rows into success rates with Wilson 95 % intervals (:func:`ltlplan.stats.wilson_interval`), median cost and
+median seconds; :func:`m90_table` gives the smallest grid m at which each sampler reaches 90 % success,
+with the median seconds of a run there beside it (a guided sample costs more than a uniform one, so the
+ratio of samples alone would flatter it); :func:`write_outputs` writes CSV, JSON, markdown and a figure.
+
+Why the rows can be trusted to be the same wherever they run: a run depends on its task alone (the
+roadmap on its seed, [spec §3]; the search is exact), so :func:`sweep` gives the same rows in one process,
+in a local process pool, or on a Dask cluster; it returns them sorted by (scenario, sampler, m, seed).
+Tasks are :class:`SweepTask` values and :func:`run_task` is a function of this installed module, so both
+pickle by reference and any worker that has ltlplan installed can run them (a separate ``dask worker``
+process included). Seconds are the only column that differs between runs of the same task.
+
+Once a sampler succeeds on every seed at ``stop_after_full`` consecutive grid points of a case, its larger
+m are not run (its curve ends there; probabilistic completeness, [PPFM §4.3], says it stays near 1).
+
+The module is a little longer than 500 lines because it keeps the runs, their statistics and the files
+they fill together: the columns of a row, of the summary and of the 90 % table are defined once, here.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import json
+import math
+import os
+import socket
+import statistics
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ltlplan.errors import InputError
+from ltlplan.experiments.suite import DATA, SCENARIOS, benchmark_scenario
+from ltlplan.roadmap.sampling import SAMPLERS, check_sampler
+from ltlplan.stats import wilson_interval
+
+DEFAULT_GRID = (25, 50, 100, 200, 400, 800, 1600, 3200, 6400)
+"""The default grid of sample counts m (log-spaced)."""
+
+RUN_COLUMNS = ("scenario", "sampler", "m", "seed", "found", "cost", "optimal", "verified", "seconds",
+               "roadmap_seconds", "vertices", "edges")
+"""The columns of a run row (``runs.csv``)."""
+
+
+@dataclass(frozen=True)
+class SweepCase:
+    """One scenario of a sweep: its name in the outputs, the scenario, the formula and the radius.
+
+    ``scenario`` is anything :func:`~ltlplan.world.scenario.load_scenario` takes as text: a file path or a
+    built-in name. :meth:`benchmark` gives the cases of the benchmark table
+    (:data:`ltlplan.experiments.suite.SCENARIOS`).
+
+    Examples
+    --------
+    >>> SweepCase.benchmark("maze").formula
+    'G !obstacle & F goal1'
+    """
+
+    name: str
+    scenario: str
+    formula: str
+    radius: float
+
+    @classmethod
+    def benchmark(cls, name: str) -> SweepCase:
+        """The case of the benchmark called ``name``."""
+        entry = benchmark_scenario(name)
+        return cls(entry.name, entry.path(), entry.formula, entry.radius)
+
+
+@dataclass(frozen=True)
+class SweepTask:
+    """One run: a case, a sampler, m and a seed (plain data, so it pickles to any worker).
+
+    Examples
+    --------
+    >>> import pickle
+    >>> task = SweepTask(SweepCase.benchmark("fig1"), "guided", 100, 7)
+    >>> pickle.loads(pickle.dumps(task)) == task
+    True
+    """
+
+    case: SweepCase
+    sampler: str
+    m: int
+    seed: int
+    search_budget: float | None = None
+
+
+@functools.lru_cache(maxsize=32)
+def _region_map(scenario: str) -> Any:
+    from ltlplan.world.scenario import load_scenario
+
+    return load_scenario(scenario)
+
+
+def run_task(task: SweepTask) -> dict:
+    """Run one task: build the roadmap, search the lasso, check the plan; return its row.
+
+    Returns
+    -------
+    dict
+        The columns :data:`RUN_COLUMNS`: ``found``, ``cost`` (None when not found), ``optimal``,
+        ``verified`` (did :meth:`Plan.verify` pass; None when not found), ``seconds`` (the whole run),
+        ``roadmap_seconds``, ``vertices`` and ``edges`` of the roadmap.
+
+    Examples
+    --------
+    >>> row = run_task(SweepTask(SweepCase.benchmark("fig1"), "uniform", 150, 0))
+    >>> row["found"], row["verified"], row["vertices"]
+    (True, True, 151)
+    """
+    from ltlplan.planning.planner import plan_on_transition_system
+    from ltlplan.roadmap.prm import build_roadmap
+    from ltlplan.roadmap.sampling.guided import guided_roadmap
+
+    case = task.case
+    region_map = _region_map(case.scenario)
+    start = time.perf_counter()
+    if task.sampler == "guided":
+        ts = guided_roadmap(region_map, case.formula, task.m, case.radius, seed=task.seed)
+    else:
+        ts = build_roadmap(region_map, task.m, case.radius, seed=task.seed, sampler=task.sampler)
+    roadmap_seconds = time.perf_counter() - start
+    plan = plan_on_transition_system(ts, case.formula, search_budget=task.search_budget,
+                                     roadmap_seconds=roadmap_seconds)
+    verified = bool(plan.verify(strict=False)) if plan.found else None
+    seconds = time.perf_counter() - start
+    return {
+        "scenario": case.name, "sampler": task.sampler, "m": task.m, "seed": task.seed,
+        "found": bool(plan.found), "cost": float(plan.cost) if plan.found and plan.cost is not None else None,
+        "optimal": bool(plan.optimal), "verified": verified, "seconds": seconds,
+        "roadmap_seconds": roadmap_seconds, "vertices": ts.num_states, "edges": int(len(ts.edges)),
+    }
+
+
+# ------------------------------------------------------------------------------------------------------
+# Statistics
+# ------------------------------------------------------------------------------------------------------
+
+
+def summarize(rows: Iterable[dict]) -> list[dict]:
+    """One row per scenario × sampler × m: runs, successes, rate, Wilson 95 %, median cost and seconds.
+
+    Examples
+    --------
+    >>> rows = [{"scenario": "a", "sampler": "uniform", "m": 10, "found": k < 3, "seconds": 0.5,
+    ...          "cost": 1.0 if k < 3 else None, "verified": k < 3 or None} for k in range(4)]
+    >>> s = summarize(rows)[0]
+    >>> s["successes"], s["rate"], round(s["wilson_low"], 3), s["median_cost"]
+    (3, 0.75, 0.301, 1.0)
+    """
+    groups: dict[tuple[str, str, int], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["scenario"], row["sampler"], int(row["m"])), []).append(row)
+    out = []
+    for (scenario, sampler, m), runs in sorted(groups.items()):
+        found = [r for r in runs if r["found"]]
+        low, high = wilson_interval(len(found), len(runs))
+        costs = [float(r["cost"]) for r in found]
+        out.append({
+            "scenario": scenario, "sampler": sampler, "m": m, "runs": len(runs), "successes": len(found),
+            "rate": len(found) / len(runs), "wilson_low": low, "wilson_high": high,
+            "median_cost": statistics.median(costs) if costs else None,
+            "median_seconds": statistics.median(float(r["seconds"]) for r in runs),
+            "verified_failures": sum(1 for r in found if r.get("verified") is False),
+        })
+    return out
+
+
+def m_at_rate(summary: Sequence[dict], scenario: str, sampler: str, level: float = 0.9) -> dict:
+    """The smallest grid m whose success rate reaches ``level``, a log-linear interpolation of it, and the
+    median seconds of a run at that grid m.
+
+    Returns ``{"m": grid value or None, "m_interpolated": float or None, "seconds": float or None}``; None
+    when no grid point reaches the level.
+
+    Examples
+    --------
+    >>> rows = [{"scenario": "a", "sampler": "uniform", "m": m, "rate": rate, "median_seconds": m / 1000}
+    ...         for m, rate in ((100, 0.5), (200, 1.0))]
+    >>> entry = m_at_rate(rows, "a", "uniform")
+    >>> entry["m"], round(entry["m_interpolated"]), entry["seconds"]
+    (200, 174, 0.2)
+    """
+    rows = sorted((r for r in summary if r["scenario"] == scenario and r["sampler"] == sampler),
+                  key=lambda r: r["m"])
+    previous = None
+    for row in rows:
+        if row["rate"] >= level:
+            seconds = row.get("median_seconds")
+            if previous is None or previous["rate"] >= level:
+                return {"m": row["m"], "m_interpolated": float(row["m"]), "seconds": seconds}
+            # Interpolate in log m between the last grid point below the level and this one.
+            lo, hi = math.log(previous["m"]), math.log(row["m"])
+            t = (level - previous["rate"]) / (row["rate"] - previous["rate"])
+            return {"m": row["m"], "m_interpolated": math.exp(lo + t * (hi - lo)), "seconds": seconds}
+        previous = row
+    return {"m": None, "m_interpolated": None, "seconds": None}
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    return a / b if a and b else None
+
+
+def m90_table(summary: Sequence[dict], scenarios: Sequence[str], samplers: Sequence[str] = SAMPLERS,
+              level: float = 0.9) -> list[dict]:
+    """Per scenario: where each sampler first reaches ``level`` success (m and seconds), and uniform / guided.
+
+    ``ratio`` compares interpolated m, ``ratio_grid`` grid m, ``ratio_seconds`` the median seconds of a run
+    at each sampler's grid m (the time each needs for ``level`` success, not just the samples).
+
+    Examples
+    --------
+    >>> rows = [{"scenario": "a", "sampler": s, "m": m, "rate": 1.0, "median_seconds": t}
+    ...         for s, m, t in (("uniform", 400, 0.2), ("guided", 100, 0.1))]
+    >>> row = m90_table(rows, ["a"])[0]
+    >>> row["ratio_grid"], row["ratio_seconds"]
+    (4.0, 2.0)
+    """
+    table = []
+    for scenario in scenarios:
+        row: dict = {"scenario": scenario}
+        for sampler in samplers:
+            row[sampler] = m_at_rate(summary, scenario, sampler, level)
+        u, g = row.get("uniform", {}), row.get("guided", {})
+        row["ratio"] = _ratio(u.get("m_interpolated"), g.get("m_interpolated"))
+        row["ratio_grid"] = _ratio(u.get("m"), g.get("m"))
+        row["ratio_seconds"] = _ratio(u.get("seconds"), g.get("seconds"))
+        table.append(row)
+    return table
+
+
+def markdown_table(table: Sequence[dict], grid: Sequence[int], level: float = 0.9) -> str:
+    """The 90 % table as markdown: grid m (interpolated m) and seconds per run per sampler, and the ratios.
+
+    Examples
+    --------
+    >>> entry = {"m": 400, "m_interpolated": 370.4, "seconds": 0.25}
+    >>> row = {"scenario": "a", "uniform": entry, "ratio": 3.704, "ratio_grid": 4.0, "ratio_seconds": 2.5,
+    ...        "guided": {"m": 100, "m_interpolated": 100.0, "seconds": 0.1}}
+    >>> print(markdown_table([row], [100, 400]).splitlines()[-1])
+    | a | 400 (370) | 0.25 | 100 (100) | 0.1 | 3.70 (grid 4.00) | 2.50 |
+    """
+    top = max(grid)
+    pct = f"{level:.0%}"
+
+    def cell(entry: dict) -> str:
+        return f"> {top}" if entry.get("m") is None else f"{entry['m']} ({entry['m_interpolated']:.0f})"
+
+    def seconds(entry: dict) -> str:
+        return "-" if entry.get("seconds") is None else f"{entry['seconds']:.2g}"
+
+    lines = [f"| scenario | uniform m at {pct} | uniform s/run | guided m at {pct} | guided s/run "
+             f"| uniform / guided (m) | uniform / guided (s) |", "|---|---|---|---|---|---|---|"]
+    for row in table:
+        uniform, guided = row.get("uniform", {}), row.get("guided", {})
+        if row["ratio"] is not None:
+            ratio = f"{row['ratio']:.2f} (grid {row['ratio_grid']:.2f})"
+        elif uniform.get("m") is None and guided.get("m") is not None:
+            ratio = f"> {top / guided['m_interpolated']:.1f}"
+        else:
+            ratio = "n/a"
+        ratio_s = "n/a" if row.get("ratio_seconds") is None else f"{row['ratio_seconds']:.2f}"
+        lines.append(f"| {row['scenario']} | {cell(uniform)} | {seconds(uniform)} | {cell(guided)} "
+                     f"| {seconds(guided)} | {ratio} | {ratio_s} |")
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------------------------------
+# Running the sweep
+# ------------------------------------------------------------------------------------------------------
+
+
+class _Progress:
+    """A progress line on stderr: tqdm's bar when tqdm is installed, else a plain counter, else nothing."""
+
+    def __init__(self, total: int, enabled: bool, description: str) -> None:
+        self._bar: Any = None
+        self._plain = False
+        self._total, self._done, self._description = total, 0, description
+        if not enabled:
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:  # tqdm is optional: a counter on one line does the job
+            self._plain = True
+            return
+        self._bar = tqdm(total=total, unit="run", dynamic_ncols=True, file=sys.stderr, desc=description)
+
+    def update(self) -> None:
+        self._done += 1
+        if self._bar is not None:
+            self._bar.update()
+        elif self._plain:
+            end = "\n" if self._done == self._total else ""
+            print(f"\r{self._description}: {self._done}/{self._total} runs", end=end, file=sys.stderr,
+                  flush=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _as_case(case: SweepCase | str) -> SweepCase:
+    return case if isinstance(case, SweepCase) else SweepCase.benchmark(case)
+
+
+def _check_ints(values: Iterable[object], name: str, low: int) -> list[int]:
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise InputError(f"must be integers >= {low}, got {v!r}", source=name)
+        out.append(int(v))
+    return out
+
+
+def check_cases(cases: Sequence[SweepCase | str]) -> list[SweepCase]:
+    """Resolve benchmark names, load every scenario and parse every formula before any run.
+
+    Raises
+    ------
+    InputError
+        An unknown benchmark name, a bad scenario, a formula over unknown propositions, a bad radius or two
+        cases with one name.
+
+    Examples
+    --------
+    >>> [c.radius for c in check_cases(["fig1", SweepCase("mine", "fig1", "F goal2", 0.3)])]
+    [0.2, 0.3]
+    >>> check_cases([SweepCase("mine", "fig1", "F goal9", 0.3)])
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: formula: unknown proposition 'goal9' in 'F goal9'; ...
+    """
+    from ltlplan.automata import parse_formula
+
+    resolved = [_as_case(c) for c in cases]
+    if not resolved:
+        raise InputError("give at least one scenario", source="cases")
+    names = [c.name for c in resolved]
+    if len(set(names)) != len(names):
+        raise InputError(f"two cases share a name: {names}", source="cases")
+    for case in resolved:
+        if isinstance(case.radius, bool) or not (case.radius > 0 and math.isfinite(case.radius)):
+            raise InputError(f"{case.name}: must be a positive number, got {case.radius!r}", source="radius")
+        parse_formula(case.formula, _region_map(case.scenario).propositions)
+    return resolved
+
+
+def sweep(cases: Sequence[SweepCase | str], grid: Sequence[int], seeds: Iterable[int], *,
+          samplers: Sequence[str] = SAMPLERS, workers: int = 1, scheduler: str | None = None,
+          client: Any = None, stop_after_full: int = 1, search_budget: float | None = None,
+          progress: bool = False, log: Callable[[str], None] | None = None) -> list[dict]:
+    """Run every case × sampler × m × seed and return the per-run rows, sorted.
+
+    Parameters
+    ----------
+    cases
+        :class:`SweepCase` values, or names of the benchmark table.
+    grid
+        Sample counts m (positive integers), walked in increasing order.
+    seeds
+        Seeds (non-negative integers) per grid point.
+    samplers
+        Names from :data:`~ltlplan.roadmap.sampling.SAMPLERS`.
+    workers
+        Local processes (1: this process). Ignored with ``scheduler`` or ``client``.
+    scheduler
+        Address of a Dask scheduler (``"tcp://host:8786"``): the runs go to its workers.
+    client
+        An existing ``distributed.Client`` instead of ``scheduler``.
+    stop_after_full
+        Skip the larger m of a (case, sampler) once it succeeded on every seed at this many consecutive grid
+        points (0: never).
+    search_budget
+        Seconds for each cheapest-lasso search (None: no limit).
+    progress
+        Show a progress line on stderr.
+    log
+        Called with one line per grid point (seconds and successes).
+
+    Returns
+    -------
+    list of dict
+        One row per run (columns :data:`RUN_COLUMNS`), sorted by (scenario, sampler, m, seed).
+
+    Examples
+    --------
+    >>> rows = sweep(["fig1"], [40, 150], [0, 1], samplers=["uniform"])
+    >>> [(r["m"], r["seed"], r["found"]) for r in rows]
+    [(40, 0, False), (40, 1, False), (150, 0, True), (150, 1, True)]
+    """
+    from ltlplan.planning.planner import check_search_budget
+
+    resolved = check_cases(cases)
+    grid = sorted(set(_check_ints(grid, "grid", 1)))
+    seeds = _check_ints(seeds, "seeds", 0)
+    if not grid or not seeds:
+        raise InputError("the grid and the seeds must not be empty", source="grid" if not grid else "seeds")
+    samplers = [str(check_sampler(s)) for s in samplers]
+    (workers,) = _check_ints([workers], "workers", 1)
+    if isinstance(stop_after_full, bool) or not isinstance(stop_after_full, int) or stop_after_full < 0:
+        raise InputError(f"must be an integer >= 0, got {stop_after_full!r}", source="stop_after_full")
+    search_budget = check_search_budget(search_budget)
+
+    own_client = None
+    if client is None and scheduler is not None:
+        own_client = client = _connect(scheduler)
+    pool: Executor | None = None
+    if client is None and workers > 1:
+        # Spawned, not forked, workers: OMPL and Spot are not fork-safe in every build. One pool for the
+        # whole sweep, so each worker imports them once.
+        import multiprocessing
+
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    rows: list[dict] = []
+    full = {(c.name, s): 0 for c in resolved for s in samplers}  # consecutive all-success grid points
+    try:
+        for m in grid:
+            groups = [(c, s) for c in resolved for s in samplers
+                      if stop_after_full <= 0 or full[(c.name, s)] < stop_after_full]
+            if not groups:
+                break
+            tasks = [SweepTask(c, s, m, seed, search_budget) for c, s in groups for seed in seeds]
+            start = time.perf_counter()
+            level = _run(tasks, pool, client, _Progress(len(tasks), progress, f"m={m}"))
+            rows.extend(level)
+            for c, s in groups:
+                found = [r["found"] for r in level if (r["scenario"], r["sampler"]) == (c.name, s)]
+                full[(c.name, s)] = full[(c.name, s)] + 1 if all(found) else 0
+            if log:
+                wins = {g: 0 for g in full}
+                for r in level:
+                    wins[(r["scenario"], r["sampler"])] += bool(r["found"])
+                rates = ", ".join(f"{c.name}/{s}: {wins[(c.name, s)]}/{len(seeds)}" for c, s in groups)
+                log(f"m={m}: {time.perf_counter() - start:.1f} s; {rates}")
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+        if own_client is not None:
+            own_client.close()
+    return sorted(rows, key=lambda r: (r["scenario"], r["sampler"], r["m"], r["seed"]))
+
+
+def _connect(scheduler: str) -> Any:
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InputError("running on a Dask cluster needs dask.distributed: pip install 'dask[distributed]'",
+                         source="scheduler") from None
+    host, sep, port = scheduler.removeprefix("tcp://").rpartition(":")
+    try:
+        if scheduler.startswith("tcp://") and sep and port.isdigit():
+            # Dask retries a refused connection until its timeout; a plain TCP connect says so at once.
+            socket.create_connection((host.strip("[]"), int(port)), timeout=10).close()
+        return Client(scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}",
+                         source="scheduler") from None
+
+
+def _run(tasks: list[SweepTask], pool: Executor | None, client: Any, bar: _Progress) -> list[dict]:
+    out = []
+    try:
+        if client is not None:
+            from distributed import as_completed as dask_completed
+
+            for future in dask_completed(client.map(run_task, tasks, pure=False)):
+                out.append(future.result())
+                bar.update()
+        elif pool is not None:
+            for future in as_completed([pool.submit(run_task, task) for task in tasks]):
+                out.append(future.result())
+                bar.update()
+        else:
+            for task in tasks:
+                out.append(run_task(task))
+                bar.update()
+    finally:
+        bar.close()
+    return out
+
+
+# ------------------------------------------------------------------------------------------------------
+# Outputs
+# ------------------------------------------------------------------------------------------------------
+
+
+def _write_csv(path: Path, rows: Sequence[dict]) -> None:
+    fields = list(rows[0]) if rows else []
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def plot_success(summary: Sequence[dict], scenarios: Sequence[str], path: str | os.PathLike,
+                 samplers: Sequence[str] = SAMPLERS) -> None:
+    """Success rate against m (log axis), one line per sampler, one panel per scenario, Wilson 95 % shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    cols = min(3, len(scenarios))
+    rows_n = math.ceil(len(scenarios) / cols)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(4.2 * cols, 3.4 * rows_n), squeeze=False, sharey=True)
+    styles = {"uniform": ("tab:gray", "o"), "guided": ("tab:blue", "s")}
+    grid = sorted({r["m"] for r in summary})
+    ticks = [m for m in grid if m in DEFAULT_GRID] or grid
+    try:
+        for ax, scenario in zip(axes.ravel(), scenarios, strict=False):
+            for sampler in samplers:
+                pts = sorted((r for r in summary if r["scenario"] == scenario and r["sampler"] == sampler),
+                             key=lambda r: r["m"])
+                if not pts:
+                    continue
+                colour, marker = styles.get(sampler, (None, "^"))
+                m = [r["m"] for r in pts]
+                ax.plot(m, [r["rate"] for r in pts], marker=marker, color=colour, label=sampler, ms=4)
+                ax.fill_between(m, [r["wilson_low"] for r in pts], [r["wilson_high"] for r in pts],
+                                color=colour, alpha=0.2, lw=0)
+            ax.axhline(0.9, color="k", lw=0.6, ls=":")
+            ax.set_xscale("log")
+            if grid:
+                ax.set_xlim(grid[0] / 1.15, grid[-1] * 1.15)
+            ax.set_xticks(ticks, [str(m) for m in ticks])
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+            ax.set_ylim(-0.02, 1.02)
+            ax.set_title(scenario)
+            ax.set_xlabel("samples m")
+            ax.grid(True, which="both", alpha=0.3)
+        for ax in axes[:, 0]:
+            ax.set_ylabel("success rate")
+        for ax in axes.ravel()[len(scenarios):]:
+            ax.set_visible(False)
+        axes.ravel()[0].legend(loc="lower right")
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+    finally:
+        plt.close(fig)
+
+
+def write_outputs(rows: Sequence[dict], out: str | os.PathLike, scenarios: Sequence[str], grid: Sequence[int],
+                  config: dict, samplers: Sequence[str] = SAMPLERS, plot: bool = True) -> dict:
+    """Write ``runs.csv``, ``summary.csv``, ``summary.json``, ``m90.md`` and ``samples_vs_success.png``.
+
+    Returns
+    -------
+    dict
+        The JSON document: ``config``, ``summary`` (the rows of summary.csv), ``m90`` (the 90 % table as
+        data) and ``m90_markdown``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> rows = sweep(["fig1"], [150], [0])
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     document = write_outputs(rows, out, ["fig1"], [150], {"seeds": 1}, plot=False)
+    ...     names = sorted(p.name for p in Path(out).iterdir())
+    >>> names, document["summary"][0]["rate"]
+    (['m90.md', 'runs.csv', 'summary.csv', 'summary.json'], 1.0)
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = sorted(rows, key=lambda r: (r["scenario"], r["sampler"], r["m"], r["seed"]))
+    summary = summarize(rows)
+    table = m90_table(summary, scenarios, samplers)
+    _write_csv(out / "runs.csv", rows)
+    _write_csv(out / "summary.csv", summary)
+    markdown = markdown_table(table, grid)
+    (out / "m90.md").write_text(markdown)
+    document = {"config": config, "summary": summary, "m90": table, "m90_markdown": markdown}
+    (out / "summary.json").write_text(json.dumps(document, indent=1))
+    if plot:
+        plot_success(summary, scenarios, out / "samples_vs_success.png", samplers)
+    return document
+
+
+def sweep_config(cases: Sequence[SweepCase | str], grid: Sequence[int], seeds: Sequence[int],
+                 samplers: Sequence[str], **extra: Any) -> dict:
+    """The ``config`` entry of ``summary.json``: the cases (scenario, formula, radius), grid, seeds and
+    samplers, and whatever ``extra`` adds.
+
+    Examples
+    --------
+    >>> config = sweep_config(["maze"], [200, 100], range(5), ["guided"], workers=2)
+    >>> config["scenarios"]["maze"]["scenario"], config["grid"], config["seeds"], config["workers"]
+    ('ltlplan/experiments/data/maze.yaml', [100, 200], 5, 2)
+    """
+    resolved = [_as_case(c) for c in cases]
+    described = {}
+    for c in resolved:
+        entry = asdict(c)
+        if Path(c.scenario).parent == DATA:  # a file shipped with ltlplan: no machine path in the outputs
+            entry["scenario"] = f"ltlplan/experiments/data/{Path(c.scenario).name}"
+        described[c.name] = entry
+    return {"scenarios": described, "grid": sorted(set(grid)),
+            "seeds": len(seeds), "first_seed": min(seeds) if seeds else None, "samplers": list(samplers),
+            **extra}
+
+
+__all__ = ["DEFAULT_GRID", "RUN_COLUMNS", "SCENARIOS", "SweepCase", "SweepTask", "check_cases", "m90_table",
+           "m_at_rate", "markdown_table", "plot_success", "run_task", "summarize", "sweep", "sweep_config",
+           "write_outputs"]

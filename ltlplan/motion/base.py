@@ -1,0 +1,220 @@
+"""The motion-model interface that the roadmap builder programs against ([spec §3, §9]).
+
+A :class:`MotionModel` describes one kind of robot: its states, its steering (the path between two
+states), the length of that path, and which paths are edges of the roadmap under the simple-edge rule of
+[spec §2]. The builder in :mod:`ltlplan.roadmap.prm` only calls the methods below, in batches of numpy
+arrays; it builds the OMPL state space from :meth:`MotionModel.space`, plain data, so that OMPL objects
+never leave that module.
+
+Candidate pairs
+---------------
+Algorithm 1 connects every pair within distance r ([PPFM §4.1]). Checking all pairs is quadratic, so the
+builder asks the model for a *superset* of the pairs within r and then applies the exact test
+:meth:`MotionModel.edge_mask`, which compares the model's own distance with r. The default
+(:meth:`MotionModel.candidate_pairs`) is the Euclidean ball of radius r over the position coordinates, from
+a k-d tree: for the point robot it is the pairs within r themselves (with a relative slack of 1e-9 so that
+the exact test decides borderline pairs); for a car-like robot the path between two poses is at least as
+long as the straight segment between their positions (a curve joining two points is never shorter than
+the segment), so the Euclidean ball of radius r over (x, y) contains every pair whose path is at most r
+long. A directed model gets both orientations of each pair.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ltlplan.errors import InputError
+from ltlplan.world.regions import RegionMap
+
+ROBOTS: tuple[str, ...] = ("point", "dubins", "reeds-shepp")
+"""Names accepted by :func:`motion_model` (and by ``robot=`` of ``build_roadmap`` and ``plan``)."""
+
+# Relative slack on the k-d tree's radius; the exact test then decides with the model's own arithmetic.
+RADIUS_SLACK = 1e-9
+
+
+@dataclass(frozen=True)
+class SpaceSpec:
+    """The state space of a model, in plain data; :mod:`ltlplan.roadmap.prm` builds the OMPL space.
+
+    Attributes
+    ----------
+    kind
+        ``"real_vector"`` (OMPL ``RealVectorStateSpace(n)``), ``"dubins"`` (``DubinsStateSpace(ρ, False)``)
+        or ``"reeds_shepp"`` (``ReedsSheppStateSpace(ρ)``).
+    bounds
+        (n, 2) bounds of the position coordinates (the box D).
+    turning_radius
+        ρ for the car-like kinds, None otherwise.
+    """
+
+    kind: str
+    bounds: np.ndarray
+    turning_radius: float | None = None
+
+    @property
+    def state_dim(self) -> int:
+        """Coordinates of one state: n for a point, 3 (x, y, θ) for a car."""
+        return int(self.bounds.shape[0]) + (0 if self.kind == "real_vector" else 1)
+
+
+class MotionModel(ABC):
+    """A robot model as the roadmap builder sees it (see the module docstring).
+
+    Attributes
+    ----------
+    name
+        ``"point"``, ``"dubins"`` or ``"reeds-shepp"``.
+    directed
+        Whether the path from u to v may differ from the path from v to u (then the roadmap's edges are
+        ordered pairs).
+    """
+
+    name: str = ""
+    directed: bool = False
+    turning_radius: float | None = None
+
+    @abstractmethod
+    def space(self, region_map: RegionMap) -> SpaceSpec:
+        """Return the state space on the map's box D, refusing maps the model cannot handle."""
+
+    def state_dim(self, region_map: RegionMap) -> int:
+        """Number of coordinates of a state on this map."""
+        return self.space(region_map).state_dim
+
+    @abstractmethod
+    def initial_state(self, region_map: RegionMap) -> np.ndarray:
+        """Return x0 as a state (a car's heading defaults to 0 when the scenario gives none)."""
+
+    def positions(self, states: np.ndarray, region_map: RegionMap) -> np.ndarray:
+        """Return the map coordinates of states: the first ``region_map.dim`` columns."""
+        return np.asarray(states, dtype=float)[:, :region_map.dim]
+
+    @abstractmethod
+    def distance(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Return, per row, the length of the model's path from ``starts[k]`` to ``ends[k]`` (edge cost)."""
+
+    @abstractmethod
+    def edge_mask(self, region_map: RegionMap, starts: np.ndarray, ends: np.ndarray,
+                  radius: float) -> np.ndarray:
+        """Return, per row, whether the path from start to end is an edge: length ≤ r, simple ([spec §2])."""
+
+    def check_edges(self, region_map: RegionMap, starts: np.ndarray, ends: np.ndarray,
+                    radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return (:meth:`edge_mask`, :meth:`distance`) per row: the builder keeps the lengths of the edges
+        as their costs. Models that compute both at once override it."""
+        return self.edge_mask(region_map, starts, ends, radius), self.distance(starts, ends)
+
+    @abstractmethod
+    def sample_paths(self, starts: np.ndarray, ends: np.ndarray, spacing: float) -> list[np.ndarray]:
+        """Return, per row, the path as a dense polyline of states at spacing ≤ ``spacing``; its first and
+        last rows are exactly the given start and end."""
+
+    def lift(self, points: np.ndarray, rng: np.random.Generator,
+             targets: np.ndarray | None = None) -> np.ndarray:
+        """Turn sampled positions into states (identity for a point robot).
+
+        Parameters
+        ----------
+        points
+            (k, n) positions in D.
+        rng
+            Generator for any random part (a car's heading).
+        targets
+            Optional (k, n) positions each state should be headed for (a guided sampler passes the centre
+            of the region it samples for); None for no preference.
+        """
+        return np.asarray(points, dtype=float)
+
+    def candidate_pairs(self, states: np.ndarray, start: int, radius: float,
+                        region_map: RegionMap) -> tuple[np.ndarray, np.ndarray]:
+        """Return (i, j): a superset of the pairs within distance r that involve a vertex ≥ ``start``.
+
+        ``states[start:]`` are the new vertices; pairs among the older ones were checked before. Undirected
+        models return each pair once with i < j; directed models return both orientations.
+        """
+        pos = self.positions(states, region_map)
+        i, j = euclidean_pairs(pos, start, radius * (1.0 + RADIUS_SLACK))
+        if self.directed:
+            return np.concatenate([i, j]), np.concatenate([j, i])
+        return i, j
+
+    def describe(self) -> dict:
+        """The model's parameters for ``stats`` and JSON: ``robot`` and, for cars, ``turning_radius``."""
+        out: dict = {"robot": self.name}
+        if self.turning_radius is not None:
+            out["turning_radius"] = self.turning_radius
+        return out
+
+
+def euclidean_pairs(points: np.ndarray, start: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """All pairs (i, j), i < j, j ≥ ``start``, at Euclidean distance ≤ ``radius`` (k-d tree).
+
+    Examples
+    --------
+    >>> i, j = euclidean_pairs(np.array([[0.0, 0], [0.1, 0], [1, 1], [0.15, 0]]), 2, 0.2)
+    >>> sorted(zip(i.tolist(), j.tolist()))
+    [(0, 3), (1, 3)]
+    """
+    points = np.asarray(points, dtype=float)
+    new = points[start:]
+    new_tree = cKDTree(new)
+    pairs = new_tree.query_pairs(radius, output_type="ndarray").astype(np.intp).reshape(-1, 2) + start
+    if start > 0:
+        # Old-new pairs; old-old pairs were checked in earlier batches. query_pairs gives i < j already.
+        cross = cKDTree(points[:start]).sparse_distance_matrix(new_tree, radius, output_type="ndarray")
+        outer = np.stack([cross["i"].astype(np.intp), cross["j"].astype(np.intp) + start], axis=1)
+        pairs = np.concatenate([outer, pairs])
+    return pairs[:, 0], pairs[:, 1]
+
+
+def check_turning_radius(value: object) -> float:
+    """Return ρ as a float, or raise InputError unless it is a finite number > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(value) or value <= 0:
+        raise InputError(f"must be a positive number, got {value!r}", source="turning_radius")
+    return float(value)
+
+
+def motion_model(robot: str | MotionModel | None = "point",
+                 turning_radius: float | None = None) -> MotionModel:
+    """Return the motion model named ``robot`` (``"point"``, ``"dubins"``, ``"reeds-shepp"``), or ``robot``.
+
+    Parameters
+    ----------
+    robot
+        A name of :data:`ROBOTS`, a :class:`MotionModel` (returned as is), or None for the point robot.
+    turning_radius
+        ρ > 0, required for the car-like robots; refused for the point robot.
+
+    Examples
+    --------
+    >>> motion_model("dubins", turning_radius=0.05).directed
+    True
+    >>> motion_model("point").name
+    'point'
+    """
+    if isinstance(robot, MotionModel):
+        if turning_radius is not None and robot.turning_radius != turning_radius:
+            raise InputError("give the turning radius to the model, not both", source="turning_radius")
+        return robot
+    name = "point" if robot is None else robot
+    if name == "point":
+        if turning_radius is not None:
+            raise InputError("the point robot has no turning radius; use robot='dubins' or 'reeds-shepp'",
+                             source="turning_radius")
+        from ltlplan.motion.point import PointRobot
+
+        return PointRobot()
+    if name in ("dubins", "reeds-shepp"):
+        if turning_radius is None:
+            raise InputError(f"robot {name!r} needs a turning radius", source="turning_radius")
+        from ltlplan.motion.car import DubinsCar, ReedsSheppCar
+
+        cls = DubinsCar if name == "dubins" else ReedsSheppCar
+        return cls(check_turning_radius(turning_radius))
+    raise InputError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}", source="robot")

@@ -1,0 +1,179 @@
+"""Car-like robots on Dubins and Reeds–Shepp paths ([spec §9]).
+
+A state is a pose (x, y, θ), θ in [−π, π). The path between two poses is the shortest Dubins path (forward
+only) or Reeds–Shepp path (forward and reverse) of turning radius ρ, computed in numpy
+(:mod:`~ltlplan.motion.dubins`, :mod:`~ltlplan.motion.reeds_shepp`); its length is the edge cost. An edge
+(u, v) is an ordered pair whose path is at most r long and simple along the curve
+(:func:`~ltlplan.motion.curves.simple_along_curves`). Dubins paths are not symmetric, so the roadmap is
+directed; Reeds–Shepp lengths are symmetric, but the *path* from v to u is the reverse of the path from u
+to v only up to ties, and the roadmap is kept directed for both, so that every edge is a path we computed.
+
+Candidate pairs come from the Euclidean ball of radius r over (x, y) (the default of
+:class:`~ltlplan.motion.base.MotionModel`): a path between two points is never shorter than the segment
+joining them, so every pair with path length ≤ r is among them.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ltlplan.errors import AbstractionWarning, InputError
+from ltlplan.motion.base import MotionModel, SpaceSpec, check_turning_radius
+from ltlplan.motion.curves import CurvePaths, boundary_edges, simple_along_curves, wrap_angle
+from ltlplan.world.regions import RegionMap
+
+# Share of lifted samples whose heading is uniform rather than aimed at the target: keeps full support.
+UNIFORM_HEADING_SHARE = 0.25
+# Spread (radians, standard deviation) of an aimed heading around the direction to the target.
+AIM_SPREAD = 0.35
+# Paths per vectorized edge-check call: bounds the temporaries' memory.
+_EDGE_CHUNK = 1 << 15
+
+
+class CarLikeRobot(MotionModel):
+    """Common part of :class:`DubinsCar` and :class:`ReedsSheppCar` (see the module docstring)."""
+
+    directed = True
+    kind = ""
+
+    def __init__(self, turning_radius: float) -> None:
+        self.rho = check_turning_radius(turning_radius)
+        self.turning_radius = self.rho
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(turning_radius={self.turning_radius!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and getattr(other, "turning_radius", None) == self.turning_radius
+
+    def __hash__(self) -> int:
+        return hash((type(self).__name__, self.turning_radius))
+
+    def paths(self, starts: np.ndarray, ends: np.ndarray) -> CurvePaths:
+        """Return the shortest paths from each start pose to the matching end pose."""
+        raise NotImplementedError
+
+    def space(self, region_map: RegionMap) -> SpaceSpec:
+        if region_map.dim != 2:
+            raise InputError(f"robot {self.name!r} needs a 2-D scenario, this one has n = {region_map.dim}",
+                             source="robot")
+        return SpaceSpec(self.kind, np.asarray(region_map.bounds, dtype=float), self.turning_radius)
+
+    def initial_state(self, region_map: RegionMap) -> np.ndarray:
+        """x0 with its heading (the scenario's third ``initial`` entry, default 0).
+
+        An x0 within 1e-9 · scale of a boundary (of D or of a region) starts no edge: the rule along the
+        curve rejects every path that passes that close to a boundary ([spec §9]); this warns
+        (:class:`~ltlplan.errors.AbstractionWarning`).
+        """
+        self.space(region_map)
+        x0 = np.asarray(region_map.initial, dtype=float).ravel()
+        heading = getattr(region_map, "initial_heading", None)
+        theta = float(x0[2]) if x0.size > 2 else (0.0 if heading is None else float(heading))
+        tol = 1e-9 * float(np.max(region_map.bounds[:, 1] - region_map.bounds[:, 0]))
+        edges = boundary_edges(region_map)
+        d = edges[:, 1] - edges[:, 0]
+        t = np.clip(((x0[:2] - edges[:, 0]) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0, 1)
+        if (np.linalg.norm(edges[:, 0] + t[:, None] * d - x0[:2], axis=1) < tol).any():
+            warnings.warn(f"x0 {x0[:2].tolist()} lies on a boundary: a {self.name} roadmap has no edge "
+                          "out of it (move it inside, more than 1e-9 of the map's size away)",
+                          AbstractionWarning, stacklevel=3)
+        return np.array([x0[0], x0[1], float(wrap_angle(np.array(theta)))])
+
+    def distance(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        return self.paths(starts, ends).length
+
+    def edge_mask(self, region_map: RegionMap, starts: np.ndarray, ends: np.ndarray,
+                  radius: float) -> np.ndarray:
+        return self.check_edges(region_map, starts, ends, radius)[0]
+
+    def check_edges(self, region_map: RegionMap, starts: np.ndarray, ends: np.ndarray,
+                    radius: float) -> tuple[np.ndarray, np.ndarray]:
+        starts = np.asarray(starts, dtype=float).reshape(-1, 3)
+        ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+        out = np.zeros(len(starts), dtype=bool)
+        lengths = np.zeros(len(starts))
+        for lo in range(0, len(starts), _EDGE_CHUNK):
+            hi = lo + _EDGE_CHUNK
+            paths = self.paths(starts[lo:hi], ends[lo:hi])
+            ok = (paths.length <= radius) & (paths.length > 0)
+            rows = np.flatnonzero(ok)
+            if rows.size:
+                sub = CurvePaths(starts=paths.starts[rows], turns=paths.turns[rows],
+                                 lengths=paths.lengths[rows], rho=paths.rho, word=paths.word[rows],
+                                 words=paths.words)
+                ok[rows] = simple_along_curves(region_map, sub)
+            out[lo:hi] = ok
+            lengths[lo:hi] = paths.length
+        return out, lengths
+
+    def sample_paths(self, starts: np.ndarray, ends: np.ndarray, spacing: float) -> list[np.ndarray]:
+        starts = np.asarray(starts, dtype=float).reshape(-1, 3)
+        ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+        return self.paths(starts, ends).sample(spacing, ends=ends)
+
+    def lift(self, points: np.ndarray, rng: np.random.Generator,
+             targets: np.ndarray | None = None) -> np.ndarray:
+        """Give each sampled position a heading: towards its target, or uniform.
+
+        With ``targets``, a share 1 − :data:`UNIFORM_HEADING_SHARE` of the poses heads towards its target
+        (the direction from the point to the target, spread by a normal of σ = :data:`AIM_SPREAD`), the
+        rest uniformly in [−π, π), so the headings keep full support. Without targets all are uniform.
+
+        Examples
+        --------
+        >>> car = DubinsCar(0.05)
+        >>> poses = car.lift(np.array([[0.1, 0.1], [0.5, 0.5]]), np.random.default_rng(0))
+        >>> poses.shape, bool((poses[:, 2] >= -np.pi).all() and (poses[:, 2] < np.pi).all())
+        ((2, 3), True)
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        theta = rng.uniform(-np.pi, np.pi, size=len(pts))
+        if targets is not None:
+            tg = np.asarray(targets, dtype=float).reshape(-1, 2)
+            aim = np.arctan2(tg[:, 1] - pts[:, 1], tg[:, 0] - pts[:, 0]) + rng.normal(0, AIM_SPREAD, len(pts))
+            use = rng.random(len(pts)) >= UNIFORM_HEADING_SHARE
+            theta = np.where(use, aim, theta)
+        return np.column_stack([pts, wrap_angle(theta)])
+
+
+class DubinsCar(CarLikeRobot):
+    """A car that drives forward only, turning radius ρ ([spec §9]; OMPL's ``DubinsStateSpace``).
+
+    Examples
+    --------
+    >>> car = DubinsCar(0.1)
+    >>> d = car.distance(np.array([[0.0, 0.0, 0.0]]), np.array([[0.5, 0.0, 0.0]]))
+    >>> round(float(d[0]), 12)
+    0.5
+    """
+
+    name = "dubins"
+    kind = "dubins"
+
+    def paths(self, starts: np.ndarray, ends: np.ndarray) -> CurvePaths:
+        from ltlplan.motion.dubins import dubins_paths
+
+        return dubins_paths(starts, ends, self.rho)
+
+
+class ReedsSheppCar(CarLikeRobot):
+    """A car that drives forward and in reverse, turning radius ρ ([spec §9]; OMPL ``ReedsSheppStateSpace``).
+
+    Examples
+    --------
+    >>> car = ReedsSheppCar(0.1)
+    >>> d = car.distance(np.array([[0.0, 0.0, 0.0]]), np.array([[-0.5, 0.0, 0.0]]))
+    >>> round(float(d[0]), 12)
+    0.5
+    """
+
+    name = "reeds-shepp"
+    kind = "reeds_shepp"
+
+    def paths(self, starts: np.ndarray, ends: np.ndarray) -> CurvePaths:
+        from ltlplan.motion.reeds_shepp import reeds_shepp_paths
+
+        return reeds_shepp_paths(starts, ends, self.rho)

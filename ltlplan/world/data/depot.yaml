@@ -1,0 +1,22 @@
+# The depot of Nav2's examples on its real occupancy-grid map ([spec §8]); the map files in maps/ are from
+# ros-navigation/navigation2 (nav2_bringup/maps/, Apache-2.0, see maps/README.md). The zones are our own:
+# two docks and a charger placed in free floor space; the keepout mask marks the racks the robot must
+# not drive between. A disk robot of radius 0.2 m. Try:
+#   ltlplan plan depot --formula 'G !obstacle & G !keepout & G F dock_a & G F dock_b & G F charger'
+name: depot
+map: maps/depot.yaml
+robot_radius: 0.2
+masks:
+  - map: maps/depot_keepout.yaml
+    label: keepout
+regions:
+  - name: dockA
+    labels: [dock_a]
+    box: [[1.5, 2.5], [1.0, 2.0]]
+  - name: dockB
+    labels: [dock_b]
+    box: [[20.0, 21.0], [1.0, 2.0]]
+  - name: charger
+    labels: [charger]
+    box: [[1.5, 2.5], [13.0, 14.0]]
+initial: [5.0, 7.5]

@@ -1,0 +1,357 @@
+"""Planning on the maps robots already have: occupancy grids, masks and a disk footprint ([spec §8]).
+
+:func:`region_map_from_map` turns an occupancy grid (:mod:`ltlplan.world.occupancy`), optional Nav2
+costmap-filter masks and optional zones into an ordinary :class:`~ltlplan.world.regions.RegionMap`, so
+every rule of [spec §2–§5] holds unchanged, and attaches a :class:`RasterMap` that re-checks plans
+against the pixels themselves.
+
+Geometry, exactly
+-----------------
+The obstacle cells (occupied, and unknown unless ``unknown: free``) become polygons in integer pixel
+coordinates: one rectangle per horizontal run of cells, unioned (GEOS on integer coordinates is exact),
+then collinear vertices merged (``simplify(0)`` removes only points at distance 0 from the line through
+their neighbours, which integer arithmetic decides exactly: no boundary moves). The pixel (row, col)
+frame of [spec §8] maps pixel coordinates (X, Y) to the world point (x0 + X·res, y0 + Y·res) with
+Y = H − row, so an ungrown obstacle has its vertices exactly on the cell corners the raster uses.
+
+Growing by the robot radius, conservatively
+------------------------------------------
+The robot is the closed disk B_r about the planned point; it collides when the point lies in A ⊕ B_r
+(A: the obstacle cells). GEOS buffers A by a distance d with straight offsets at distance d from A's
+edges, reflex corners where two offsets meet, and round joins at convex corners replaced by chords: each
+join's arc (radius d, angle α ≤ π/2 for a rectilinear A) is cut into ⌈α / (π/(2q))⌉ equal chords whose
+end points lie on the circle (q = ``quad_segs``). A chord of angle β ≤ π/(2q) lies at distance
+d·cos(β/2) ≥ d·cos(π/(4q)) from the corner. Every boundary point of the buffer is thus at distance
+≥ d·cos(π/(4q)) from A, and the buffer is a closed set containing A, so it contains A ⊕ B_ρ with
+ρ = d·cos(π/(4q)) (a point within ρ of A that were outside would have a boundary point between it and
+A, closer than ρ). We buffer by d = r / cos(π/(4q)) · (1 + 1e-9) + 1e-9 (the two small terms cover the
+rounding of GEOS and of the scaling to world units), so ρ > r: the grown region contains the true
+Minkowski sum, and it exceeds it by at most d − r ≈ 2 % of r (q = 4). GEOS also simplifies its input
+by removing shallow *concavities* on the buffered side before offsetting, which only enlarges the result.
+``tests/test_maps.py`` checks both directions on sampled points of the true sum's boundary.
+
+Precedence
+----------
+obstacle > masks (in order) > zones > free ([spec §8]): each lower layer has every higher layer
+subtracted, so the regions of the result have pairwise disjoint interiors; obstacle pieces come first in
+the region order, so a point on the grown obstacle's boundary is labelled ``{obstacle}``.
+
+Independent re-check
+--------------------
+:class:`RasterMap` decides collisions from the pixels alone, sharing no geometry with the polygons: a
+segment collides when the disk swept along it overlaps an obstacle cell, i.e. its distance to a cell's
+closed square is < r, or (for r = 0) it passes through a cell's interior. Running along a wall at
+distance exactly r is allowed, as the closure rule of [spec §2] allows it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+
+from ltlplan.errors import InputError
+from ltlplan.ragged import ranges
+from ltlplan.world.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid, read_grid
+from ltlplan.world.regions import Region, RegionMap
+
+QUAD_SEGS = 4
+# (segment, cell) pairs per chunk of the raster check: bounds its temporary arrays.
+_RASTER_CHUNK = 1 << 21
+
+
+def cells_polygon(mask: np.ndarray) -> shapely.Geometry:
+    """The union of the closed cells of a (H, W) bool mask, in pixel coordinates (X = col, Y = H − row).
+
+    Exact: integer coordinates, unioned and with collinear vertices merged.
+
+    Examples
+    --------
+    >>> g = cells_polygon(np.array([[1, 1, 0], [0, 1, 0]], dtype=bool))
+    >>> g.area, sorted(shapely.get_coordinates(g).tolist())[:3]
+    (3.0, [[0.0, 1.0], [0.0, 2.0], [1.0, 0.0]])
+    """
+    mask = np.asarray(mask, dtype=bool)
+    h, w = mask.shape
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = mask
+    step = np.diff(padded, axis=1)
+    r_start, c_start = np.nonzero(step == 1)
+    r_end, c_end = np.nonzero(step == -1)
+    if r_start.size == 0:
+        return shapely.Polygon()
+    # Starts and ends come row-major, so the k-th start and the k-th end bound the same run.
+    y_lo = (h - 1 - r_start).astype(float)
+    boxes = shapely.box(c_start.astype(float), y_lo, c_end.astype(float), y_lo + 1.0)
+    union = shapely.union_all(boxes)
+    return shapely.simplify(union, 0.0)
+
+
+def grow(geometry: shapely.Geometry, radius: float) -> shapely.Geometry:
+    """Return a polygon containing ``geometry ⊕ B_radius`` and at most ~2 % wider (module docstring).
+
+    Examples
+    --------
+    >>> g = grow(shapely.box(0, 0, 1, 1), 0.5)
+    >>> bool(g.covers(shapely.Point(1 + 0.5 / 2 ** 0.5, 1 + 0.5 / 2 ** 0.5)))
+    True
+    """
+    if radius <= 0 or geometry.is_empty:
+        return geometry
+    d = radius / math.cos(math.pi / (4 * QUAD_SEGS)) * (1 + 1e-9) + 1e-9
+    return shapely.buffer(geometry, d, quad_segs=QUAD_SEGS)
+
+
+def _to_world(geometry: shapely.Geometry, grid: OccupancyGrid) -> shapely.Geometry:
+    x0, y0 = grid.origin
+    res = grid.resolution
+    return shapely.transform(geometry, lambda xy: np.column_stack([x0 + xy[:, 0] * res, y0 + xy[:, 1] * res]))
+
+
+def _polygons(geometry: shapely.Geometry) -> list[shapely.Polygon]:
+    parts = shapely.get_parts(geometry)
+    return [p for p in parts if isinstance(p, shapely.Polygon) and p.area > 0.0]
+
+
+@dataclass(frozen=True, eq=False)
+class RasterMap:
+    """Collision check from the pixels themselves ([spec §8]), attached to a map's RegionMap as ``raster``.
+
+    Attributes
+    ----------
+    grid
+        The occupancy grid (its image is drawn as a plot's background).
+    blocked
+        (H, W) bool: the obstacle cells (occupied, and unknown unless counted as free).
+    radius
+        The robot's radius.
+
+    Examples
+    --------
+    >>> from ltlplan.world.occupancy import OccupancyGrid
+    >>> g = OccupancyGrid(np.array([[0, 0], [0, 1]], np.uint8), 1.0, (0.0, 0.0),
+    ...                   np.zeros((2, 2), np.uint8), "m")
+    >>> r = RasterMap(g, g.cells == 1, 0.25)
+    >>> r.collisions([[0.0, 1.8], [0.0, 1.5]], [[2.0, 1.8], [0.7, 0.3]]).tolist()
+    [False, False]
+    >>> r.collisions([[0.0, 1.2]], [[2.0, 1.2]]).tolist()
+    [True]
+    """
+
+    grid: OccupancyGrid
+    blocked: np.ndarray
+    radius: float
+
+    def collisions(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Return, per segment, whether the disk robot moving along it overlaps an obstacle cell.
+
+        Only the cells within the segment's bounding box grown by the radius are examined, in chunks.
+        """
+        P = np.atleast_2d(np.asarray(starts, dtype=float))[:, :2]
+        Q = np.atleast_2d(np.asarray(ends, dtype=float))[:, :2]
+        out = np.zeros(P.shape[0], dtype=bool)
+        h, w = self.blocked.shape
+        x0, y0 = self.grid.origin
+        res, r = self.grid.resolution, self.radius
+        lo, hi = np.minimum(P, Q) - r, np.maximum(P, Q) + r
+        c0 = np.clip(np.floor((lo[:, 0] - x0) / res).astype(np.int64) - 1, 0, w - 1)
+        c1 = np.clip(np.floor((hi[:, 0] - x0) / res).astype(np.int64) + 1, 0, w - 1)
+        # Y index j = H - 1 - row counts cells from the bottom.
+        j0 = np.clip(np.floor((lo[:, 1] - y0) / res).astype(np.int64) - 1, 0, h - 1)
+        j1 = np.clip(np.floor((hi[:, 1] - y0) / res).astype(np.int64) + 1, 0, h - 1)
+        seg_rows, j = ranges(j0, np.maximum(j1 - j0 + 1, 0))
+        per = np.maximum(c1 - c0 + 1, 0)[seg_rows]
+        cum = np.cumsum(per)
+        start = 0
+        while start < seg_rows.size:
+            done = int(cum[start - 1]) if start else 0
+            stop = max(start + 1, int(np.searchsorted(cum, done + _RASTER_CHUNK, "right")))
+            sr, jj = seg_rows[start:stop], j[start:stop]
+            owner, col = ranges(c0[sr], per[start:stop])
+            start = stop
+            seg, row = sr[owner], h - 1 - jj[owner]
+            keep = self.blocked[row, col]
+            seg, row, col = seg[keep], row[keep], col[keep]
+            if seg.size == 0:
+                continue
+            box_lo = np.column_stack([x0 + col * res, y0 + (h - 1 - row) * res])
+            box_hi = np.column_stack([x0 + (col + 1) * res, y0 + (h - row) * res])
+            hit = _segment_box_hits(P[seg], Q[seg], box_lo, box_hi, r)
+            out[np.unique(seg[hit])] = True
+        return out
+
+
+def _segment_box_hits(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: float) -> np.ndarray:
+    """Per row: whether segment [p, q] passes through the open box (lo, hi) or within distance < r of it."""
+    v = q - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = (lo - p) / v, (hi - p) / v
+    flat = v == 0
+    inside_open = (p > lo) & (p < hi)
+    enter = np.where(flat, np.where(inside_open, -np.inf, np.inf), np.minimum(a, b))
+    leave = np.where(flat, np.where(inside_open, np.inf, -np.inf), np.maximum(a, b))
+    t_in = np.maximum(enter.max(axis=1), 0.0)
+    t_out = np.minimum(leave.min(axis=1), 1.0)
+    through = t_in < t_out
+    if r <= 0:
+        return through
+    # Disjoint convex sets: the distance is reached at an end point of the segment or a corner of the box.
+    d = np.minimum(_point_box_distance(p, lo, hi), _point_box_distance(q, lo, hi))
+    vv = np.einsum("ij,ij->i", v, v)
+    for cx, cy in ((lo[:, 0], lo[:, 1]), (hi[:, 0], lo[:, 1]), (lo[:, 0], hi[:, 1]), (hi[:, 0], hi[:, 1])):
+        c = np.column_stack([cx, cy])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(vv > 0, np.clip(np.einsum("ij,ij->i", c - p, v) / vv, 0.0, 1.0), 0.0)
+        d = np.minimum(d, np.linalg.norm(p + t[:, None] * v - c, axis=1))
+    return through | (d < r)
+
+
+def _point_box_distance(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(np.maximum(np.maximum(lo - x, x - hi), 0.0), axis=1)
+
+
+def _partition(layers: list[tuple[str, frozenset[str], shapely.Geometry]]
+               ) -> list[tuple[str, frozenset[str], shapely.Polygon]]:
+    """Cut overlapping layers into interior-disjoint pieces, earlier layers winning (module docstring).
+
+    All boundaries are noded together once and polygonized into faces; each face goes to the first
+    layer that contains it, and each layer's faces are unioned. Neighbouring pieces therefore share their
+    common boundary vertex for vertex (the simple-edge rule sees one edge, not two nearly equal ones),
+    and a layer only loses what an earlier layer covers.
+    """
+    geoms = [g for _, _, g in layers if not g.is_empty]
+    if not geoms:
+        return []
+    faces = np.asarray(shapely.get_parts(shapely.polygonize([shapely.union_all(shapely.boundary(geoms))])))
+    faces = faces[shapely.area(faces) > 0.0]
+    inside = shapely.point_on_surface(faces)
+    owner = np.full(faces.size, -1)
+    for k in range(len(layers) - 1, -1, -1):
+        shapely.prepare(layers[k][2])
+        owner[shapely.intersects(layers[k][2], inside)] = k
+    out = []
+    for k, (name, labels, _) in enumerate(layers):
+        parts = _polygons(shapely.union_all(faces[owner == k])) if np.any(owner == k) else []
+        for j, poly in enumerate(parts):
+            out.append((name if len(parts) == 1 else f"{name}#{j + 1}", labels, poly))
+    return out
+
+
+# ---------------------------------------------------------------------------------------- scenarios
+
+
+def _resolve(value: Any, entry: str, source: str, base: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        raise InputError(f"{entry}: expected a map file name, got {value!r}", source)
+    path = Path(value)
+    return path if path.is_absolute() else base / path
+
+
+def _read(path: Path, entry: str, source: str, map_resolution: float | None) -> OccupancyGrid:
+    if not path.is_file():
+        raise InputError(f"{entry}: map file {str(path)!r} not found", source)
+    try:
+        return read_grid(path, map_resolution)
+    except InputError as exc:
+        raise InputError(f"{entry}: {exc}", source) from None
+
+
+def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
+                        zones: tuple[Region, ...], initial: np.ndarray, free_label: str,
+                        name: str) -> RegionMap:
+    """Build the RegionMap of a scenario with a ``map:`` key ([spec §8]).
+
+    The scenario reader (:func:`ltlplan.world.scenario.region_map_from_dict`) has already validated the
+    §1 keys (``zones`` are its ``regions``, pairwise non-overlapping); this reads the map keys, the
+    grid and its masks, and applies the precedence obstacle > masks > zones > free.
+
+    Raises
+    ------
+    InputError
+        A bad map or mask (naming the scenario file, the entry and the map file), a zone or ``initial``
+        outside the map, or ``initial`` inside the grown obstacle.
+
+    Examples
+    --------
+    >>> from ltlplan.world.scenario import load_scenario
+    >>> m = load_scenario("depot")          # a scenario whose ``map:`` is Nav2's depot
+    >>> m.bounds.round(2).tolist(), m.raster.radius, m.label([m.initial])
+    ([[0.0, 30.2], [0.0, 15.35]], 0.2, [frozenset({'free'})])
+    """
+    from ltlplan.world.scenario import check_bounds, number, proposition_problem
+
+    base = Path(base_dir) if base_dir is not None else Path.cwd()
+    map_res = None
+    if "map_resolution" in data:
+        map_res = number(data["map_resolution"], "map_resolution", source)
+        if map_res <= 0:
+            raise InputError(f"map_resolution: must be positive, got {map_res:g}", source)
+    grid = _read(_resolve(data["map"], "map", source, base), "map", source, map_res)
+    unknown = data.get("unknown", "obstacle")
+    if unknown not in ("obstacle", "free"):
+        raise InputError(f"unknown: expected 'obstacle' or 'free', got {unknown!r}", source)
+    radius = number(data.get("robot_radius", 0.0), "robot_radius", source)
+    if radius < 0:
+        raise InputError(f"robot_radius: must be at least 0, got {radius:g}", source)
+    obstacle_label = data.get("obstacle_label", "obstacle")
+    problem = proposition_problem(obstacle_label)
+    if problem:
+        raise InputError(f"obstacle_label: {problem}", source)
+    blocked = grid.cells == OCCUPIED
+    if unknown == "obstacle":
+        blocked |= grid.cells == UNKNOWN
+    bounds = grid.bounds
+    try:
+        check_bounds(bounds, source)
+    except InputError as exc:
+        raise InputError(f"map: the map's extent D = {bounds.tolist()} is unusable: {exc.detail}",
+                         source) from None
+    h, w = grid.shape
+    pixel_box = shapely.box(0.0, 0.0, float(w), float(h))
+    obstacle_px = shapely.intersection(grow(cells_polygon(blocked), radius / grid.resolution), pixel_box)
+    obstacle = _to_world(obstacle_px, grid)
+    layers: list[tuple[str, frozenset[str], shapely.Geometry]] = [("obstacle", frozenset({obstacle_label}),
+                                                                    obstacle)]
+    masks = data.get("masks", [])
+    if not isinstance(masks, list):
+        raise InputError(f"masks: expected a list of {{map, label}} entries, got {masks!r}", source)
+    for i, entry in enumerate(masks):
+        where = f"masks[{i}]"
+        if not isinstance(entry, Mapping) or set(entry) != {"map", "label"}:
+            raise InputError(f"{where}: expected a mapping with keys map and label, got {entry!r}", source)
+        problem = proposition_problem(entry["label"])
+        if problem:
+            raise InputError(f"{where}: label: {problem}", source)
+        mask_path = _resolve(entry["map"], f"{where}: map", source, base)
+        # map_resolution belongs to MovingAI files; a map_server mask gives its own.
+        mask_res = map_res if mask_path.suffix.lower() == ".map" else None
+        mask = _read(mask_path, f"{where}: map", source, mask_res)
+        if not mask.same_frame(grid):
+            raise InputError(f"{where}: mask {mask.source!r} has size {mask.shape[1]} × {mask.shape[0]}, "
+                             f"resolution {mask.resolution:g}, origin {list(mask.origin)}; the map has "
+                             f"{w} × {h}, {grid.resolution:g}, {list(grid.origin)} (a mask must share the "
+                             "map's grid frame)", source)
+        geom = _to_world(cells_polygon(mask.cells == OCCUPIED), grid)
+        layers.append((f"{entry['label']}", frozenset({entry["label"]}), geom))
+    dbox = shapely.box(bounds[0, 0], bounds[1, 0], bounds[0, 1], bounds[1, 1])
+    for k, zone in enumerate(zones):
+        assert zone.geometry is not None
+        if not shapely.covers(dbox, zone.geometry):
+            raise InputError(f"regions[{k}] ({zone.name}) is not inside the map's extent D = "
+                             f"{bounds.tolist()}", source)
+        layers.append((zone.name, zone.labels, zone.geometry))
+    regions = [Region(name=piece, labels=labels, geometry=poly) for piece, labels, poly in _partition(layers)]
+    if initial.shape != (2,) or not (np.all(initial >= bounds[:, 0]) and np.all(initial <= bounds[:, 1])):
+        raise InputError(f"initial: x0 = {initial.tolist()} lies outside the map's extent D = "
+                         f"{bounds.tolist()}", source)
+    if shapely.intersects_xy(obstacle, initial[0], initial[1]):
+        raise InputError(f"initial: x0 = {initial.tolist()} lies inside the obstacle region (occupied cells "
+                         f"grown by robot_radius {radius:g}); move it into free space", source)
+    region_map = RegionMap(bounds=bounds, initial=initial, regions=tuple(regions), free_label=free_label,
+                           name=name, source=source, raster=RasterMap(grid, blocked, radius))
+    return region_map

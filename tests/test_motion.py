@@ -1,0 +1,332 @@
+"""Tests of the motion models ([spec §3, §9]): vectorized Dubins / Reeds–Shepp paths against OMPL itself,
+directed car-like roadmaps against brute force, plans on them against OMPL's own interpolation, and the
+plan JSON fields of [spec §9] re-checked independently."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from ltlplan.errors import AbstractionWarning, InputError, JobTooLargeError
+from ltlplan.motion.base import motion_model
+from ltlplan.motion.car import DubinsCar, ReedsSheppCar
+from ltlplan.motion.curves import simple_along_curves, wrap_angle
+from ltlplan.motion.dubins import dubins_paths
+from ltlplan.motion.reeds_shepp import reeds_shepp_paths
+from ltlplan.planning.planner import plan
+from ltlplan.roadmap.prm import build_roadmap, ompl_interpolate, ompl_path_lengths
+from ltlplan.world.builtins import fig1
+from ltlplan.world.regions import Region, RegionMap
+
+FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
+
+
+def random_poses(rng: np.random.Generator, count: int, spread: float = 1.0) -> np.ndarray:
+    return np.column_stack([rng.uniform(-spread, spread, (count, 2)), rng.uniform(-np.pi, np.pi, count)])
+
+
+@pytest.mark.parametrize(("kind", "paths"), [("dubins", dubins_paths), ("reeds_shepp", reeds_shepp_paths)])
+def test_path_lengths_equal_ompl_on_random_pairs(kind, paths):
+    """10,000 random pose pairs (four turning radii, some pairs very close): our length = OMPL's distance."""
+    rng = np.random.default_rng(11)
+    n = 10_000
+    starts, ends = random_poses(rng, n), random_poses(rng, n)
+    close = rng.random(n) < 0.2
+    ends[close, :2] = starts[close, :2] + rng.normal(0, 0.01, (close.sum(), 2))
+    for k, rho in enumerate((0.02, 0.05, 0.3, 1.0)):
+        rows = slice(k * n // 4, (k + 1) * n // 4)
+        ours = paths(starts[rows], ends[rows], rho)
+        theirs = ompl_path_lengths(kind, rho, starts[rows], ends[rows])
+        np.testing.assert_allclose(ours.length, theirs, rtol=0, atol=1e-9)
+        # Each path really joins its poses (positions and headings).
+        end = ours.junctions[:, -1]
+        np.testing.assert_allclose(end[:, :2], ends[rows, :2], atol=1e-9)
+        assert np.abs(wrap_angle(end[:, 2] - ends[rows, 2])).max() < 1e-9
+
+
+@pytest.mark.parametrize(("kind", "paths"), [("dubins", dubins_paths), ("reeds_shepp", reeds_shepp_paths)])
+def test_points_along_paths_equal_ompl_interpolate(kind, paths):
+    rng = np.random.default_rng(5)
+    starts, ends = random_poses(rng, 60), random_poses(rng, 60)
+    rho = 0.2
+    ours = paths(starts, ends, rho)
+    for k in range(60):
+        fractions = np.linspace(0.0, 1.0, 9)[1:-1]
+        theirs = ompl_interpolate(kind, rho, starts[k], ends[k], fractions)
+        mine = ours.evaluate(np.full(7, k), fractions * ours.length[k])
+        np.testing.assert_allclose(mine[:, :2], theirs[:, :2], atol=1e-9)
+        assert np.abs(wrap_angle(mine[:, 2] - theirs[:, 2])).max() < 1e-9
+
+
+def test_dubins_never_reverses_and_reeds_shepp_does():
+    rng = np.random.default_rng(2)
+    starts, ends = random_poses(rng, 2000, 0.3), random_poses(rng, 2000, 0.3)
+    assert not dubins_paths(starts, ends, 0.1).reverses.any()
+    assert (dubins_paths(starts, ends, 0.1).lengths >= 0).all()
+    assert reeds_shepp_paths(starts, ends, 0.1).reverses.any()
+    # Straight back: Reeds–Shepp drives 0.5 in reverse; Dubins must turn around.
+    back = np.array([[-0.5, 0.0, 0.0]])
+    origin = np.zeros((1, 3))
+    assert reeds_shepp_paths(origin, back, 0.1).length[0] == pytest.approx(0.5, abs=1e-12)
+    assert dubins_paths(origin, back, 0.1).length[0] > 0.5 + 2 * np.pi * 0.1 * 0.9
+
+
+def test_motion_model_names_and_refusals():
+    assert motion_model("point").name == "point"
+    assert isinstance(motion_model("dubins", 0.1), DubinsCar)
+    assert isinstance(motion_model("reeds-shepp", 0.1), ReedsSheppCar)
+    for bad in (("dubins", None), ("dubins", -1.0), ("point", 0.1), ("tank", None)):
+        with pytest.raises(InputError):
+            motion_model(*bad)
+    boxes3d = RegionMap(np.array([[0.0, 1], [0, 1], [0, 1]]), np.zeros(3), ())
+    with pytest.raises(InputError, match="2-D"):
+        build_roadmap(boxes3d, 10, 0.3, robot="dubins", turning_radius=0.1)
+
+
+def brute_force_directed_edges(region_map, robot, kind, points, radius):
+    """Every ordered pair whose OMPL distance is ≤ r and whose path is simple along the curve, O(m²)."""
+    m = len(points)
+    i, j = np.nonzero(~np.eye(m, dtype=bool))
+    lengths = ompl_path_lengths(kind, robot.turning_radius, points[i], points[j])
+    near = lengths <= radius
+    simple = simple_along_curves(region_map, robot.paths(points[i[near]], points[j[near]]))
+    edges = np.stack([i[near][simple], j[near][simple]], axis=1)
+    return edges[np.lexsort((edges[:, 1], edges[:, 0]))]
+
+
+@pytest.mark.parametrize(("name", "kind"), [("dubins", "dubins"), ("reeds-shepp", "reeds_shepp")])
+def test_directed_roadmap_equals_brute_force(name, kind):
+    region_map = fig1()
+    ts = build_roadmap(region_map, 60, 0.35, seed=4, robot=name, turning_radius=0.05)
+    assert ts.directed and ts.points.shape == (61, 3)
+    assert np.array_equal(ts.points[0], [0.02, 0.02, 0.0])
+    assert ((ts.points[:, 2] >= -np.pi) & (ts.points[:, 2] < np.pi)).all()
+    expected = brute_force_directed_edges(region_map, ts.robot, kind, ts.points, 0.35)
+    assert np.array_equal(ts.edges, expected)
+    np.testing.assert_allclose(ts.edge_lengths, ompl_path_lengths(kind, 0.05, ts.points[ts.edges[:, 0]],
+                                                                  ts.points[ts.edges[:, 1]]), atol=1e-9)
+    if name == "dubins":  # asymmetric: some edge exists one way only
+        forward = {tuple(e) for e in ts.edges.tolist()}
+        assert any((v, u) not in forward for u, v in forward)
+
+
+def test_directed_transition_system_exports():
+    ts = build_roadmap(fig1(), 40, 0.35, seed=1, robot="dubins", turning_radius=0.05)
+    data = ts.to_json_dict()
+    assert len(data["edges"]) == ts.num_edges == len({tuple(e) for e in data["edges"]})
+    assert all(len(p) == 3 for p in data["points"])
+    back = type(ts).from_json_dict(json.loads(json.dumps(data)), fig1(), robot=ts.robot)
+    assert back.directed and np.array_equal(back.edges, ts.edges)
+    np.testing.assert_allclose(back.edge_lengths, ts.edge_lengths)
+    smv = ts.to_smv()
+    out = {u: set() for u in range(ts.num_states)}
+    for u, v in ts.edges.tolist():
+        out[u].add(v)
+    for line in smv.splitlines():
+        line = line.strip()
+        if line.startswith("x = ") and "next(x)" in line:
+            u = int(line.split()[2])
+            listed = line.split("next(x)")[1].strip(" =in{};")
+            assert {int(t) for t in listed.replace(" ", "").split(",")} == out[u]
+
+
+@pytest.fixture(scope="module")
+def car_plans():
+    return {robot: plan("fig1", FORMULA, samples=700, radius=0.35, robot=robot, turning_radius=0.05, seed=2)
+            for robot in ("dubins", "reeds-shepp")}
+
+
+@pytest.mark.parametrize("robot", ["dubins", "reeds-shepp"])
+def test_car_plans_verify(car_plans, robot):
+    p = car_plans[robot]
+    assert p.found and p.optimal
+    check = p.verify()
+    assert {"edges", "labels", "simple", "ompl_path", "radius", "cost", "accepted"} <= set(check.passed)
+
+
+@pytest.mark.parametrize("robot", ["dubins", "reeds-shepp"])
+def test_plan_json_pose_fields_recheck_with_ompl(car_plans, robot):
+    """Re-check the [spec §9] fields from the JSON alone, with OMPL and the map (an independent reader)."""
+    p = car_plans[robot]
+    data = json.loads(json.dumps(p.to_json_dict()))
+    rho, kind = 0.05, robot.replace("-", "_")
+    points = np.array(data["roadmap"]["points"])
+    assert data["stats"]["robot"] == robot and data["stats"]["turning_radius"] == rho
+    assert np.array_equal(np.array(data["prefix_poses"]), points[data["prefix_states"]])
+    assert np.array_equal(np.array(data["cycle_poses"]), points[data["cycle_states"]])
+    assert np.array_equal(np.array(data["prefix"]), points[data["prefix_states"], :2])
+    poses = data["prefix_poses"] + data["cycle_poses"]
+    targets = poses[1:] + data["cycle_poses"][:1]
+    paths = data["prefix_paths"] + data["cycle_paths"]
+    assert len(data["prefix_paths"]) == len(data["prefix_poses"])
+    assert len(data["cycle_paths"]) == len(data["cycle_poses"])
+    edges = {tuple(e) for e in data["roadmap"]["edges"]}
+    states = data["prefix_states"] + data["cycle_states"]
+    for a, b in zip(states, states[1:] + data["cycle_states"][:1], strict=True):
+        assert (a, b) in edges
+    total = 0.0
+    region_map = fig1()
+    for start, end, line in zip(poses, targets, paths, strict=True):
+        line = np.array(line)
+        assert line[0].tolist() == start and line[-1].tolist() == end
+        assert ((line[:, 2] >= -np.pi) & (line[:, 2] < np.pi)).all()
+        length = float(ompl_path_lengths(kind, rho, np.array([start]), np.array([end]))[0])
+        assert length <= data["stats"]["radius"] + 1e-12
+        total += length
+        n = len(line) - 1
+        assert length / n <= rho / 20 + 1e-12
+        chords = np.linalg.norm(np.diff(line[:, :2], axis=0), axis=1)
+        assert (chords <= rho / 20 + 1e-12).all()
+        if robot == "dubins":  # no cusps: the polyline is as long as the path, up to chord error
+            np.testing.assert_allclose(chords.sum(), length, rtol=1e-3)
+        theirs = ompl_interpolate(kind, rho, np.array(start), np.array(end), np.arange(1, n) / n)
+        np.testing.assert_allclose(line[1:-1, :2], theirs[:, :2], atol=1e-9)
+        assert region_map.contains(line[:, :2]).all()
+        step = np.diff(line[:, :2], axis=0)
+        heading = np.column_stack([np.cos(line[:-1, 2]), np.sin(line[:-1, 2])])
+        forward = np.einsum("ij,ij->i", step, heading)
+        if robot == "dubins":
+            assert (forward >= -1e-12).all()  # never reverses
+        labels = region_map.label(line[:, :2])
+        assert all("obstacle" not in s for s in labels)
+    assert total == pytest.approx(data["cost"], rel=1e-9)
+
+
+def test_plan_parameters_after_formula_are_keyword_only():
+    with pytest.warns(DeprecationWarning, match="by position"):
+        old = plan("fig1", "F goal1", 60, 0.3, 1)
+    new = plan("fig1", "F goal1", samples=60, radius=0.3, seed=1)
+    assert old.cost == new.cost and np.array_equal(old.cycle_states, new.cycle_states)
+    with pytest.raises(TypeError):
+        plan("fig1", "F goal1", 60, samples=60)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plan("fig1", "F goal1", samples=20)
+
+
+def test_roadmap_size_is_checked_before_any_work(monkeypatch):
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", "1G")
+    with pytest.raises(JobTooLargeError, match="samples"):
+        build_roadmap(fig1(), 300_000, 0.2)
+    with pytest.raises(JobTooLargeError):
+        build_roadmap(fig1(), 10**9, 0.2, robot="dubins", turning_radius=0.05)
+    build_roadmap(fig1(), 50, 0.2)  # small jobs pass
+
+
+def test_start_in_an_obstacle_warns():
+    region_map = RegionMap(np.array([[0.0, 1], [0, 1]]), np.array([0.5, 0.5]),
+                           (Region.from_box("O", {"obstacle"}, [[0.4, 0.6], [0.4, 0.6]]),))
+    with pytest.warns(AbstractionWarning, match="obstacle"):
+        build_roadmap(region_map, 5, 0.2)
+
+
+def test_initial_heading():
+    from ltlplan.world.scenario import load_scenario
+
+    region_map = load_scenario({"bounds": [[0, 1], [0, 1]], "initial": [0.1, 0.1, 1.0], "regions": []})
+    assert DubinsCar(0.1).initial_state(region_map).tolist() == [0.1, 0.1, 1.0]
+    assert build_roadmap(region_map, 3, 0.2, robot="dubins", turning_radius=0.1).points[0].tolist() == \
+        [0.1, 0.1, 1.0]
+    assert build_roadmap(region_map, 3, 0.2).points[0].tolist() == [0.1, 0.1]  # the point robot ignores θ
+    ts = build_roadmap(fig1(), 5, 0.2, robot="reeds-shepp", turning_radius=0.1)
+    assert ts.points[0].tolist() == [0.02, 0.02, 0.0]
+
+
+def brute_force_lasso_cost(product) -> float:
+    """Least cost of an accepting lasso of a (directed) product, from all-pairs shortest paths [spec §4]."""
+    from scipy.sparse import csgraph
+
+    if product.num_states == 0 or len(product.initial) == 0:
+        return np.inf
+    graph = product.graph.toarray()
+    dist = csgraph.floyd_warshall(product.graph, directed=True)
+    ds = dist[product.initial].min(axis=0)
+    best = np.inf
+    for p in np.flatnonzero(product.accepting):
+        into = np.flatnonzero(graph[:, p] > 0)
+        own = min((dist[p, u] + graph[u, p] for u in into), default=np.inf)   # e = p: a cycle through p
+        others = ds + dist[:, p] + dist[p, :]
+        others[p] = np.inf
+        best = min(best, ds[p] + own, float(others.min()))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_directed_lasso_search_is_optimal_against_brute_force(seed):
+    from ltlplan.planning.product import cheapest_lasso, product_arrays
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 14))
+    mask = (rng.random((n, n)) < rng.uniform(0.15, 0.5)) & ~np.eye(n, dtype=bool)
+    edges = np.argwhere(mask)
+    weights = rng.uniform(0.1, 1.0, len(edges))
+    labels = rng.integers(0, 2, n)
+    q = int(rng.integers(1, 4))
+    table = rng.random((2, q, q)) < 0.6
+    accepting = rng.random(q) < 0.5
+    accepting[rng.integers(q)] = True
+    product = product_arrays(n, edges, weights, labels, table, 0, accepting, directed=True)
+    lasso = cheapest_lasso(product)
+    expected = brute_force_lasso_cost(product)
+    if not np.isfinite(expected):
+        assert not lasso.found
+        return
+    assert lasso.found and lasso.optimal
+    assert lasso.cost == pytest.approx(expected, rel=1e-12)
+    # The lasso itself: product edges all the way, the cycle through an accepting state, its cost.
+    walk = np.concatenate([lasso.prefix, lasso.cycle, lasso.cycle[:1]])
+    graph = product.graph.toarray()
+    assert walk[0] in product.initial
+    assert all(graph[a, b] > 0 for a, b in zip(walk[:-1], walk[1:], strict=True))
+    assert product.accepting[lasso.cycle].any()
+    assert sum(graph[a, b] for a, b in zip(walk[:-1], walk[1:], strict=True)) == pytest.approx(lasso.cost)
+
+
+def test_unsamplable_bounds_are_an_input_error():
+    huge = RegionMap(np.array([[-1e308, 1e308], [0.0, 1.0]]), np.array([0.0, 0.5]), ())
+    with pytest.raises(InputError):
+        build_roadmap(huge, 10, 0.2)
+
+
+def test_plan_figures_show_labels_legend_and_projection_note(car_plans):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = car_plans["dubins"].plot()
+    texts = {t.get_text() for t in ax.texts}
+    assert {"goal1", "goal2", "goal3"} <= texts and not {"R2", "R6", "R8"} & texts
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["prefix", "cycle", "cycle entry", "$x_0$"]
+    assert "dubins" in ax.get_title()
+    plt.close(ax.figure)
+    cube = RegionMap(np.array([[0.0, 1], [0, 1], [0, 1]]), np.array([0.1, 0.1, 0.1]),
+                     (Region.from_box("G", {"goal1"}, [[0.6, 0.9], [0.6, 0.9], [0.6, 0.9]]),))
+    ax = plan(cube, "F goal1", samples=80, radius=0.5, seed=0).plot()
+    assert "projection on the first two of 3 axes" in ax.get_title()
+    plt.close(ax.figure)
+
+
+def test_prm_own_connections_are_edges_one_way_or_the_other():
+    from ltlplan.roadmap.prm import RoadmapBuilder
+
+    with RoadmapBuilder(fig1(), 0.35, seed=0, prm_neighbors=5, robot="dubins", turning_radius=0.05) as b:
+        b.add_samples(40)
+        ours = {tuple(e) for e in b.edges.tolist()}
+        theirs = b.prm_edges().tolist()
+        assert theirs and all((u, v) in ours or (v, u) in ours for u, v in theirs)
+        u, v = b.edges[0]
+        assert b.check_motion(b.points[u], b.points[v])
+
+
+def test_start_on_a_boundary_warns_for_a_car():
+    corner = RegionMap(np.array([[0.0, 1], [0, 1]]), np.array([0.0, 0.0]), ())
+    with pytest.warns(AbstractionWarning, match="boundary"):
+        ts = build_roadmap(corner, 30, 0.4, robot="dubins", turning_radius=0.05)
+    assert not (ts.edges[:, 0] == 0).any()  # under-approximation: nothing leaves x0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        build_roadmap(fig1(), 5, 0.3, robot="dubins", turning_radius=0.05)
