@@ -9,15 +9,18 @@ built-in fig3 map at cell side 1/n, through shapely), the solver's stages, Storm
 on the same matrix (its default, unsound value iteration, and its sound mode), the largest difference of
 the values, and the ratio of our solving time to Storm's. Then the full-LTL rows of ``mdp_ltl.py`` (the
 surveillance task ``G !obstacle & G F goal1 & G F goal2`` on a 300 × 300 grid, against Storm's LTL model
-checking). Run::
+checking), and Nav2's depot map at 0.25 m cells (padded to whole cells), stage by stage. Run::
 
-    python benchmarks/mdp.py [--sizes 100 300 1000] [--ltl-sizes 300] [--seed 0] [--json OUT.json]
+    python benchmarks/mdp.py [--sizes 100 300 1000] [--ltl-sizes 300] [--depot-cells 0.25] [--seed 0]
+                             [--json OUT.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
+import resource
 import sys
 import time
 from pathlib import Path
@@ -48,8 +51,12 @@ def benchmark_grid(n: int, seed: int = 0, density: float = 0.15, p_intended: flo
                                 p_intended=p_intended, p_side=p_side)
 
 
-def storm_model(mdp: GridMDP, labels: dict[str, np.ndarray]):
-    """Build Storm's sparse MDP from our CSR matrix (row groups of 4), one state label per mask."""
+def storm_model(mdp: GridMDP, labels: dict[str, np.ndarray], chunk: int = 1 << 20):
+    """Build Storm's sparse MDP from our CSR matrix (row groups of 4), one state label per mask.
+
+    The entries go to Storm's builder ``chunk`` rows at a time, so the Python lists that carry them stay
+    small (whole-matrix lists would take about 100 bytes per transition, more than either model).
+    """
     from stormpy.datastructures import BitVector, SparseMatrixBuilder
     from stormpy.models import SparseMdp, SparseModelComponents, StateLabeling
 
@@ -57,8 +64,13 @@ def storm_model(mdp: GridMDP, labels: dict[str, np.ndarray]):
     R, S = P.shape
     builder = SparseMatrixBuilder[float](rows=R, columns=S, entries=P.nnz, force_dimensions=True,
                                          has_custom_row_grouping=True, row_groups=S)
-    rows = np.repeat(np.arange(R), np.diff(P.indptr))
-    builder.add_next_values(rows.tolist(), P.indices.tolist(), P.data.tolist(), mdp.row_start[:-1].tolist())
+    k = mdp.num_actions
+    for lo in range(0, R, chunk):
+        hi = min(R, lo + chunk)
+        a, b = int(P.indptr[lo]), int(P.indptr[hi])
+        rows = np.repeat(np.arange(lo, hi), np.diff(P.indptr[lo:hi + 1]))
+        groups = np.arange(-(-lo // k) * k, hi, k)
+        builder.add_next_values(rows.tolist(), P.indices[a:b].tolist(), P.data[a:b].tolist(), groups.tolist())
     labeling = StateLabeling(S)
     for name, mask in {**labels, "init": np.arange(S) == mdp.initial}.items():
         labeling.add_label(name)
@@ -118,6 +130,40 @@ def run(n: int, seed: int, with_storm: bool = True) -> dict:
     return row
 
 
+def run_depot(cell: float, with_storm: bool = True) -> dict:
+    """Nav2's depot map on a grid of ``cell`` metres (padded to whole cells, docs/mdp.md §1): each stage.
+
+    The objective is ``!(obstacle | keepout) U dock_a`` from the scenario's start.
+    """
+    import warnings
+
+    from ltlplan.errors import AbstractionWarning
+    from ltlplan.world.scenario import load_scenario
+
+    t0 = time.perf_counter()
+    region_map = load_scenario("depot")
+    load = time.perf_counter() - t0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AbstractionWarning)    # keepout slivers thinner than a cell
+        mdp = grid_mdp(region_map, cell=cell)
+    target = mdp.has_label("dock_a")
+    avoid = mdp.has_label("obstacle") | mdp.has_label("keepout")
+    t0 = time.perf_counter()
+    result = max_reachability(mdp.transitions, mdp.row_start, target, avoid=avoid, epsilon=1e-6)
+    solve = time.perf_counter() - t0
+    row = {"cell": cell, "shape": list(mdp.shape), "states": mdp.num_states,
+           "transitions": int(mdp.transitions.nnz), "load_scenario_s": load,
+           "labels_s": mdp.stats["seconds"]["labels"], "transitions_s": mdp.stats["seconds"]["transitions"],
+           **{f"{k}_s": v for k, v in result.seconds.items()}, "solve_total_s": solve,
+           "value_q0": float(result.values[mdp.initial]), "epsilon": result.epsilon}
+    if with_storm:
+        model = storm_model(mdp, {"goal": target, "obstacle": avoid})
+        values, row["storm_check_s"] = storm_check(model, sound=False)
+        sound_values, row["storm_sound_check_s"] = storm_check(model, sound=True)
+        row["max_diff_storm_sound"] = float(np.max(np.abs(sound_values - result.values)))
+    return row
+
+
 def markdown(rows: list[dict]) -> str:
     head = ("| n | states | transitions | maybe | build (labels) s | build (geometry) s | precomp. s "
             "| solve s | Q^yes policy s | ours total s | Storm s | Storm sound s | ours / Storm "
@@ -137,16 +183,203 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+# ---------------------------------------------------------------------------------------------------------
+# Fresh processes: timing and peak memory of each configuration alone
+
+
+def _memory() -> dict[str, float]:
+    """Resident and peak resident memory of this process now, in MB (Linux ``/proc/self/status``)."""
+    out = {}
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            key, _, value = line.partition(":")
+            if key in ("VmRSS", "VmHWM"):
+                out[key] = int(value.split()[0]) / 1024
+    return out
+
+
+def _reset_peak() -> bool:
+    """Reset the kernel's peak-RSS mark (``VmHWM``) to the current RSS; False where not allowed."""
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _ours_reach(n: int, seed: int) -> dict:
+    mdp = benchmark_grid(n, seed)
+    target, avoid = mdp.has_label("goal1"), mdp.has_label("obstacle")
+    gc.collect()
+    model = _memory()["VmRSS"]
+    reset = _reset_peak()
+    t0 = time.perf_counter()
+    result = max_reachability(mdp.transitions, mdp.row_start, target, avoid=avoid, epsilon=1e-6)
+    seconds = time.perf_counter() - t0
+    return {"seconds": seconds, "stages": result.seconds, "model_mb": model, "peak_reset": reset,
+            "check_peak_mb": _memory()["VmHWM"], "epsilon": result.certified_epsilon,
+            "values": result.values}
+
+
+def _ours_ltl(n: int, seed: int) -> dict:
+    import mdp_ltl
+
+    from ltlplan.automata import parity_automaton
+    from ltlplan.mdp.product import product_mdp, solve_product, universal_memory
+
+    mdp = mdp_ltl.benchmark_grid(n, seed)
+    gc.collect()
+    model = _memory()["VmRSS"]
+    reset = _reset_peak()
+    t0 = time.perf_counter()
+    automaton = parity_automaton(mdp_ltl.FORMULA, mdp.propositions)
+    product = product_mdp(mdp, automaton)
+    t1 = time.perf_counter()
+    universal = universal_memory(automaton.successors_for(mdp.label_sets), automaton.priority)
+    solution = solve_product(product, universal=universal, epsilon=1e-6)
+    seconds = time.perf_counter() - t0
+    stages = {"product": t1 - t0, **solution.seconds}
+    return {"seconds": seconds, "stages": stages, "model_mb": model, "peak_reset": reset,
+            "check_peak_mb": _memory()["VmHWM"], "epsilon": solution.epsilon,
+            "values": solution.values[product.start]}
+
+
+def _storm(task: str, n: int, seed: int, sound: bool) -> dict:
+    import mdp_ltl
+
+    if task == "reach":
+        mdp = benchmark_grid(n, seed)
+        labels = {"goal": mdp.has_label("goal1"), "obstacle": mdp.has_label("obstacle")}
+        check = storm_check
+    else:
+        mdp = mdp_ltl.benchmark_grid(n, seed)
+        labels = {name: mdp.has_label(name) for name in ("obstacle", "goal1", "goal2")}
+        check = mdp_ltl.storm_check
+    t0 = time.perf_counter()
+    model = storm_model(mdp, labels)
+    build = time.perf_counter() - t0
+    del mdp, labels
+    gc.collect()                      # our arrays are gone: what remains is Storm's model
+    model_mb = _memory()["VmRSS"]
+    reset = _reset_peak()
+    values, seconds = check(model, sound=sound)
+    return {"seconds": seconds, "build_s": build, "model_mb": model_mb, "peak_reset": reset,
+            "check_peak_mb": _memory()["VmHWM"], "values": values}
+
+
+def worker(config: str, task: str, n: int, seed: int, out: str) -> None:
+    """One configuration in this (fresh) process; warms up on a tiny model first, so that one-time costs
+    (loading Storm's library, importing numba and its compiled kernels) are timed apart, as ``warmup_s``."""
+    t0 = time.perf_counter()
+    if config == "ours":
+        row = (_ours_reach if task == "reach" else _ours_ltl)(8, seed)
+    else:
+        row = _storm(task, 8, seed, sound=config == "storm-sound")
+    warmup = time.perf_counter() - t0
+    gc.collect()
+    baseline = _memory()["VmRSS"]       # the interpreter and the libraries, before the model
+    row = (_ours_reach if task == "reach" else _ours_ltl)(n, seed) if config == "ours" else \
+        _storm(task, n, seed, sound=config == "storm-sound")
+    row["warmup_s"] = warmup
+    row["baseline_mb"] = baseline
+    row["process_peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    np.save(out + ".npy", row.pop("values"))
+    with open(out, "w") as fh:
+        json.dump(row, fh)
+
+
+CONFIGS = ("ours", "storm", "storm-sound")
+
+
+def isolated(task: str, sizes: list[int], rounds: int, seed: int) -> list[dict]:
+    """Each configuration in a fresh process, ``rounds`` times, interleaved; minima of the times and of
+    the memory, and the largest value difference to ours."""
+    import subprocess
+    import tempfile
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            runs: dict[str, list[dict]] = {c: [] for c in CONFIGS}
+            for r in range(rounds):
+                for config in CONFIGS:
+                    out = f"{tmp}/{task}-{n}-{config}-{r}.json"
+                    subprocess.run([sys.executable, __file__, "--worker", config, task, str(n), str(seed),
+                                    out], check=True)
+                    with open(out) as fh:
+                        runs[config].append(json.load(fh))
+            ours = np.load(f"{tmp}/{task}-{n}-ours-0.json.npy")
+            row: dict = {"task": task, "n": n, "rounds": rounds}
+            for config, results in runs.items():
+                for key in ("seconds", "baseline_mb", "model_mb", "check_peak_mb", "process_peak_mb",
+                            "warmup_s"):
+                    row[f"{config}_{key}"] = min(x[key] for x in results)
+                if config != "ours":
+                    values = np.load(f"{tmp}/{task}-{n}-{config}-0.json.npy")
+                    row[f"{config}_max_diff"] = float(np.max(np.abs(values - ours)))
+            stage_names = runs["ours"][0]["stages"]
+            row["ours_stages"] = {k: min(x["stages"][k] for x in runs["ours"]) for k in stage_names}
+            row["ours_epsilon"] = max(x["epsilon"] for x in runs["ours"])
+            row["peak_reset"] = all(x["peak_reset"] for rs in runs.values() for x in rs)
+            row["ratio"] = row["ours_seconds"] / row["storm_seconds"]
+            row["ratio_sound"] = row["ours_seconds"] / row["storm-sound_seconds"]
+            rows.append(row)
+            print(json.dumps(row), file=sys.stderr)
+    return rows
+
+
+def isolated_markdown(rows: list[dict]) -> str:
+    head = ("| task | n | ours s (stages) | Storm s | Storm sound s | ours / Storm | ours / Storm sound "
+            "| peak MB in the check: ours / Storm / sound | same above the libraries "
+            "| model MB: ours / Storm | max diff (default, sound) | ours ε |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        def above(config: str, r: dict = r) -> str:
+            return f"{r[config + '_check_peak_mb'] - r[config + '_baseline_mb']:.0f}"
+
+        stages = ", ".join(f"{k} {v:.3f}" for k, v in r["ours_stages"].items() if k != "total")
+        lines.append(
+            f"| {r['task']} | {r['n']} | {r['ours_seconds']:.3f} ({stages}) | {r['storm_seconds']:.3f} "
+            f"| {r['storm-sound_seconds']:.3f} | {r['ratio']:.2f} | {r['ratio_sound']:.2f} "
+            f"| {r['ours_check_peak_mb']:.0f} / {r['storm_check_peak_mb']:.0f} "
+            f"/ {r['storm-sound_check_peak_mb']:.0f} "
+            f"| {above('ours')} / {above('storm')} / {above('storm-sound')} "
+            f"| {r['ours_model_mb'] - r['ours_baseline_mb']:.0f} "
+            f"/ {r['storm_model_mb'] - r['storm_baseline_mb']:.0f} "
+            f"| {r['storm_max_diff']:.1e}, {r['storm-sound_max_diff']:.1e} | {r['ours_epsilon']:.1e} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="*", default=[100, 300, 1000],
                         help="grid sizes of the reach-avoid rows (none to skip)")
     parser.add_argument("--ltl-sizes", type=int, nargs="*", default=[300],
                         help="grid sizes of the full-LTL rows (none to skip)")
+    parser.add_argument("--depot-cells", type=float, nargs="*", default=[0.25],
+                        help="cell sizes (metres) of the depot rows (none to skip)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-storm", action="store_true")
     parser.add_argument("--json", metavar="OUT.json")
+    parser.add_argument("--isolated", type=int, metavar="ROUNDS", default=0,
+                        help="run ours, Storm and Storm sound each in fresh processes ROUNDS times, "
+                             "interleaved (times, peak memory); --sizes and --ltl-sizes pick the rows")
+    parser.add_argument("--worker", nargs=5, metavar=("CONFIG", "TASK", "N", "SEED", "OUT"),
+                        help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.worker:
+        config, task, n, seed, out = args.worker
+        worker(config, task, int(n), int(seed), out)
+        return 0
+    if args.isolated:
+        rows = isolated("reach", args.sizes, args.isolated, args.seed)
+        rows += isolated("ltl", args.ltl_sizes, args.isolated, args.seed)
+        print(isolated_markdown(rows))
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(rows, fh, indent=2)
+        return 0
     with_storm = not args.no_storm
     if with_storm:
         try:
@@ -170,9 +403,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"ltl n={n}: {json.dumps(ltl_rows[-1])}", file=sys.stderr)
         print(f"\nFull LTL: `{mdp_ltl.FORMULA}`\n")
         print(mdp_ltl.markdown(ltl_rows))
+    depot_rows = [run_depot(cell, with_storm) for cell in args.depot_cells]
+    for r in depot_rows:
+        print(f"\ndepot at cell {r['cell']:g}: {json.dumps(r)}")
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"reach_avoid": rows, "ltl": ltl_rows}, fh, indent=2)
+            json.dump({"reach_avoid": rows, "ltl": ltl_rows, "depot": depot_rows}, fh, indent=2)
     return 0
 
 

@@ -20,7 +20,6 @@ lines are docstrings and their examples.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -615,9 +614,45 @@ def to_smv_formula(formula: str) -> str:
     'G (!obstacle & F goal1)'
     >>> to_smv_formula("a W b")
     'b V (a | b)'
+    >>> to_smv_formula("G(goal1 -> X goal2)"), to_smv_formula("XX!goal1")
+    ('G (!goal1 | X goal2)', 'X (X (!goal1))')
     """
-    f = spot.unabbreviate(_parse(formula), "WMei^")
-    text = str(f.to_str("spin"))  # ! && || -> <-> U V [] <> X, fully parenthesised
-    for old, new in {"[]": "G ", "<>": "F ", "&&": "&", "||": "|"}.items():
-        text = text.replace(old, new)
-    return re.sub(r"\b(true|false)\b", lambda m: m.group(1).upper(), text)
+    return _smv(spot.unabbreviate(_parse(formula), "WMei^"))
+
+
+# NuSMV's names of Spot's operators; a unary temporal operator is a keyword followed by a space and its
+# operand, which is parenthesized unless it is a proposition or constant: "Xgoal1" would be one identifier.
+_SMV_UNARY = {"X": "X", "F": "F", "G": "G"}
+_SMV_BINARY = {"U": "U", "R": "V"}
+_SMV_NARY = {"And": "&", "Or": "|"}
+
+
+def _smv(f: Any) -> str:
+    """Write a formula (W, M, ->, <->, xor already rewritten) in NuSMV's LTL syntax, operands grouped so
+    that the result reads the same under NuSMV's precedences as under Spot's."""
+    kind = f.kindstr()
+    if kind == "tt":
+        return "TRUE"
+    if kind == "ff":
+        return "FALSE"
+    if kind == "ap":
+        return str(f.ap_name())
+    children = [f[i] for i in range(f.size())]
+    if kind == "Not":
+        return "!" + _smv_operand(children[0], unary=True)
+    if kind in _SMV_UNARY:
+        return f"{_SMV_UNARY[kind]} " + _smv_operand(children[0], unary=True)
+    if kind in _SMV_BINARY:
+        left, right = (_smv_operand(c, unary=False) for c in children)
+        return f"{left} {_SMV_BINARY[kind]} {right}"
+    if kind in _SMV_NARY:
+        return f" {_SMV_NARY[kind]} ".join(_smv_operand(c, unary=False) for c in children)
+    raise InputError(f"the operator {kind} has no NuSMV form", "formula")
+
+
+def _smv_operand(f: Any, unary: bool) -> str:
+    """An operand: bare if atomic; a unary subformula bare under a binary operator; else parenthesized."""
+    text = _smv(f)
+    if f.kindstr() in ("tt", "ff", "ap") or (not unary and f.kindstr() in ("Not", *_SMV_UNARY)):
+        return text
+    return f"({text})"

@@ -59,7 +59,8 @@ class InputError(ValueError):
         '--samples: must be positive, got -1'
         """
         source = names.get(self.source, self.source) if self.source else None
-        return f"{source}: {self.detail}" if source else self.detail
+        detail = rename_parameters(self.detail, names)
+        return f"{source}: {detail}" if source else detail
 
 
 class JobTooLargeError(InputError):
@@ -102,6 +103,7 @@ class JobTooLargeError(InputError):
         raise --cell, or lower --simulate
         """
         name = names.get(self.parameter, self.parameter)
+        what = rename_parameters(self.what, names)
         if self.advice is None:
             advice = f"lower {name}"
         elif names:
@@ -109,7 +111,31 @@ class JobTooLargeError(InputError):
             advice = re.sub(rf"(?<![\w-])({words})(?![\w-])", lambda m: names[m.group(1)], self.advice)
         else:
             advice = self.advice
-        return f"{name}: {self._text(advice)}"
+        return (f"{name}: {what} needs about {_size(self.needed)}, more than the {_size(self.available)} "
+                f"available; {advice}")
+
+
+def rename_parameters(text: str, names: Mapping[str, str]) -> str:
+    """Show a message's parameter spellings as the caller's options: ``robot='dubins'`` reads
+    ``--robot dubins`` and ``(until_found)`` reads ``(--until-found)``; other words are left alone.
+
+    Examples
+    --------
+    >>> rename_parameters("radius='auto' needs samples; the anytime mode (until_found) grows it",
+    ...                   {"radius": "--radius", "until_found": "--until-found", "samples": "--samples"})
+    '--radius auto needs samples; the anytime mode (--until-found) grows it'
+    >>> rename_parameters("give robot='dubins' or 'reeds-shepp'", {"robot": "--robot"})
+    'give --robot dubins or reeds-shepp'
+    """
+    if not names:
+        return text
+    words = "|".join(re.escape(k) for k in sorted(names, key=len, reverse=True))
+
+    def assignment(m: re.Match[str]) -> str:
+        return f"{names[m.group(1)]} {m.group(2).replace(chr(39), '')}"
+
+    text = re.sub(rf"(?<![\w-])({words})=('[^']*'(?: or '[^']*')*|[^\s,;)']+)", assignment, text)
+    return re.sub(rf"\(({words})\)", lambda m: f"({names[m.group(1)]})", text)
 
 
 def _size(nbytes: float) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -197,6 +198,41 @@ def test_to_smv_formula_uses_nusmv_operators():
     text = to_smv_formula("(a W b) & (c M a) & (a R b) & (a -> X b)")
     assert "W" not in text and "M" not in text and "V" in text
     assert to_smv_formula("true_spot | a").count("TRUE") == 0
+
+
+# NuSMV's LTL tokens: identifiers (letters, digits, _ $ # -), and the operators ! & | ( ).
+_SMV_TOKEN = re.compile(r"\s*(?:([A-Za-z_][A-Za-z0-9_$#-]*)|([!&|()]))")
+_SMV_KEYWORDS = {"X": "X", "F": "F", "G": "G", "U": "U", "V": "R", "TRUE": "true", "FALSE": "false"}
+
+
+def _smv_tokens(text: str) -> list[str]:
+    tokens, pos = [], 0
+    while pos < len(text.rstrip()):
+        m = _SMV_TOKEN.match(text, pos)
+        assert m is not None and m.end() > pos, f"cannot tokenize {text[pos:]!r} in {text!r}"
+        tokens.append(m.group(1) or m.group(2))
+        pos = m.end()
+    return tokens
+
+
+SMV_CASES = ["X goal1", "XXgoal1", "X!goal1", "G(goal1 -> X goal2)", "F G goal1", "G F goal1 & G F goal2",
+             "!X goal1", "X(goal1 U goal2)", "(goal1 U goal2) U goal1", "goal1 U (goal2 U goal1)",
+             "goal1 W goal2", "goal1 M X goal2", "goal1 R X!goal2", "goal1 xor X goal2", "goal1 <-> XF goal2",
+             "G(!obstacle & F goal1)", "true U X goal1", "X false | goal1",
+             "!(goal1 & X(goal2 | F obstacle))"]
+SMV_CASES += [str(f) for f in spot.randltl(["goal1", "goal2", "obstacle"], 60, seed=7, tree_size=(5, 25))]
+
+
+@pytest.mark.parametrize("formula", SMV_CASES)
+def test_to_smv_formula_reads_back_as_the_same_formula(formula):
+    """Every proposition is its own NuSMV token, and the text read back (V as R) is Spot-equivalent."""
+    text = to_smv_formula(formula)
+    tokens = _smv_tokens(text)
+    props = {str(ap) for ap in spot.atomic_prop_collect(spot.formula(formula))}
+    words = {t for t in tokens if t[0].isalpha() or t[0] == "_"}
+    assert words <= props | set(_SMV_KEYWORDS), (formula, text, words - props - set(_SMV_KEYWORDS))
+    back = " ".join(_SMV_KEYWORDS.get(t, t) for t in tokens)
+    assert spot.are_equivalent(spot.formula(back), spot.formula(formula)), (formula, text, back)
 
 
 def test_formula_propositions():

@@ -192,3 +192,30 @@ def test_plan_until_found_result_is_in_the_json(tmp_path):
                  "--json", str(out)]) == 1
     anytime = json.loads(out.read_text())["stats"]["until_found"]
     assert anytime["max_samples"] == 120 and anytime["samples_needed"] is None
+
+
+def test_help_and_spec_point_to_every_built_in():
+    # The built-ins are ltlplan.world.builtins.available(); --help names none (it would have to load them)
+    # but points to `ltlplan scenarios`, which lists them all, and so does the specification.
+    from ltlplan.world import builtins
+
+    names = builtins.available()
+    assert "depot" in names
+    for command in ("plan", "mdp"):
+        result = _run(command, "--help")
+        assert result.returncode == 0
+        assert "ltlplan scenarios" in " ".join(result.stdout.split())
+        assert "(fig1, fig3)" not in result.stdout
+    listed = _run("scenarios")
+    assert [line.split(":")[0] for line in listed.stdout.splitlines()] == names
+    spec = (Path(__file__).resolve().parents[1] / "docs" / "specification.md").read_text()
+    line = next(ln for ln in spec.splitlines() if ln.startswith("SCENARIO is a file"))
+    assert all(f"`{name}`" in line for name in names), line
+
+
+def test_help_loads_neither_spot_nor_ompl():
+    code = ("import sys\nfrom ltlplan.cli import main\ntry:\n    main(['plan', '--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('spot', 'ompl')))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout + result.stderr

@@ -549,3 +549,127 @@ def test_closed_summary_pipe_keeps_the_files(tmp_path):
     assert proc.returncode == 0, stderr
     assert stderr == ""
     assert json.loads((tmp_path / "o.json").read_text())["shape"] == [10, 10]
+
+
+# -- QA regressions: numbers, nesting, keys, special files, pipes, messages -----------------------------
+
+
+HOSTILE_SCENARIO_TEXTS = [
+    # (file name, text, fragment of the one error line)
+    ("h.yaml", f"bounds: [[0, 1{'0' * 400}], [0, 1]]\ninitial: [0.5, 0.5]\nregions: []\n",
+     "h.yaml: bounds[0][1]: the number is too large"),
+    ("h.json", f'{{"bounds": [[0, 1], [0, 1]], "initial": [0.5, 1{"0" * 400}], "regions": []}}',
+     "h.json: initial[1]: the number is too large"),
+    ("h5.yaml", f"bounds: [[0, 1{'0' * 5000}], [0, 1]]\ninitial: [0.5, 0.5]\nregions: []\n",
+     "h5.yaml: YAML value error: Exceeds the limit (4300 digits)"),
+    ("h6.yaml", f"bounds: [[0, 1], [0, 1]]\ninitial: [0.5, 0.5]\nregions: 1{'0' * 4000}\n",
+     "h6.yaml: regions: expected a list of regions, got 1000"),
+    ("h7.yaml", f"bounds: [[0, 1], [0, 1]]\ninitial: [0.5, 0.5]\nregions: []\n? 1{'0' * 4000}\n: 1\n",
+     "h7.yaml: unknown key 1000"),
+    ("d.yaml", "bounds: " + "[" * 2000 + "]" * 2000 + "\ninitial: [0.5,0.5]\nregions: []\n",
+     "d.yaml: lists and mappings are nested more than"),
+    ("d.json", '{"bounds": ' + "[" * 100000 + "]" * 100000 + "}",
+     "d.json: lists and objects are nested more than"),
+    ("s.yaml", "bounds: [[0, 1], [0, 1]]\ninitial: [0.5, 0.5]\nregions: [" + "[" * 40 + "]" * 40 + "]\n",
+     "s.yaml: lists and mappings are nested more than 32 deep"),
+    ("k.yaml", "bounds: [[0,1],[0,1]]\ninitial: [0.5,0.5]\n? [1,2]\n: 3\nregions: []\n",
+     "k.yaml: YAML syntax error at line 3, column 3: a mapping key must be a plain value"),
+    ("k2.yaml", "bounds: [[0,1],[0,1]]\ninitial: [0.5,0.5]\n? {a: 1}\n: 3\nregions: []\n",
+     "k2.yaml: YAML syntax error at line 3"),
+    ("q.yaml", 'bounds: [[0, "1"], [0, 1]]\ninitial: [0.5, 0.5]\nregions: []\n',
+     "q.yaml: bounds[0][1]: expected a number, got '1' (quoted"),
+    ("q.json", '{"bounds": [[0, 1], [0, 1]], "initial": ["0.5", 0.5], "regions": []}',
+     "q.json: initial[0]: expected a number, got '0.5' (quoted"),
+]
+
+
+@pytest.mark.parametrize("command", ["plan", "mdp"])
+@pytest.mark.parametrize(("name", "text", "fragment"), HOSTILE_SCENARIO_TEXTS,
+                         ids=[c[0] for c in HOSTILE_SCENARIO_TEXTS])
+def test_hostile_scenario_texts_are_bad_input(tmp_path, monkeypatch, command, name, text, fragment):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / name).write_text(text)
+    before = snapshot(tmp_path)
+    status, out, err = run_cli(command, name, "--formula", "F free", "--json", "o.json")
+    assert len(assert_refused(status, err, fragment)) < 400   # a huge value is cut short in the message
+    assert out == "" and snapshot(tmp_path) == before
+
+
+def test_yaml12_exponents_are_numbers_in_a_scenario(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "e.yaml").write_text("bounds: [[0, 1E0], [-1e+0, 1e0]]\ninitial: [5e-1, 5e-1]\nregions: []\n")
+    status, out, err = run_cli("plan", "e.yaml", "--formula", "F free", *FAST_PLAN)
+    assert status == 0, err
+    assert out.startswith("roadmap:")
+
+
+@pytest.mark.parametrize("command", ["plan", "mdp"])
+def test_fifo_and_device_scenarios_are_refused_without_reading(tmp_path, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    os.mkfifo(tmp_path / "f.yaml")   # opening it for reading would block for ever
+    status, _, err = run_cli(command, "f.yaml", "--formula", "F free")
+    assert_refused(status, err, "f.yaml: cannot read file: not a regular file (a FIFO)")
+    status, _, err = run_cli(command, "/dev/zero", "--formula", "F free")
+    assert_refused(status, err, "/dev/zero: cannot read file: not a regular file (a character device)")
+
+
+def test_oversized_scenario_file_is_refused(tmp_path, monkeypatch):
+    from ltlplan.world import scenario
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(scenario, "MAX_TEXT_BYTES", 1000)
+    (tmp_path / "big.yaml").write_text(FIG1.read_text() + "#" * 1000 + "\n")
+    status, _, err = run_cli("plan", "big.yaml", "--formula", "F free")
+    assert_refused(status, err, "big.yaml: cannot read file:")
+    assert "more than the limit of" in err
+
+
+@pytest.mark.parametrize("args", [
+    ["mdp", "fig1", "--formula", "F goal1", "--cell", "0.01", "--json", "-"],       # ~0.4 MB of JSON
+    ["plan", "fig1", "--formula", "F goal1", "--samples", "600", "--json", "-"],    # ~0.5 MB
+], ids=["mdp", "plan"])
+def test_reader_leaving_part_way_through_the_json_gives_141(tmp_path, args):
+    # ``ltlplan ... --json - | head -c 10``: one large write would silently stop short; chunks see EPIPE.
+    proc = _spawn(args, tmp_path)
+    assert proc.stdout is not None
+    assert len(proc.stdout.read(10)) == 10
+    proc.stdout.close()
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 141, stderr
+    assert "Traceback" not in stderr and "error" not in stderr
+
+
+def test_option_errors_start_like_every_other_error():
+    status, _, err = run_cli("plan", "fig1", "--formula", "F goal1", "--samples", "-1")
+    assert_refused(status, err, "ltlplan: error: plan: argument --samples: must be a non-negative integer")
+    status, _, err = run_cli("nosuchcommand")
+    assert_refused(status, err, "ltlplan: error: argument COMMAND: invalid choice")
+
+
+def test_until_found_messages_name_its_options(monkeypatch):
+    monkeypatch.setenv("LTLPLAN_MEMORY_LIMIT", "1K")
+    status, _, err = run_cli("plan", "fig1", "--formula", "F goal1", "--until-found")
+    line = assert_refused(status, err, "ltlplan: error: --max-samples: a roadmap of")
+    assert line.endswith("lower --max-samples or --radius") and "--samples" not in line
+    monkeypatch.delenv("LTLPLAN_MEMORY_LIMIT")
+    status, _, err = run_cli("plan", "fig1", "--formula", "F goal1", "--until-found", "--radius", "auto")
+    line = assert_refused(status, err, "--radius auto")
+    assert "(--until-found)" in line and "until_found" not in line and "radius=" not in line
+    status, _, err = run_cli("plan", "fig1", "--formula", "F goal1", "--until-found", "--robot", "dubins",
+                             "--turning-radius", "0.1")
+    line = assert_refused(status, err, "--until-found")
+    assert "until_found" not in line
+
+
+def test_sweep_of_a_missing_file_says_so(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, _, err = run_cli("sweep", "nosuch", "--m", "10", "--seeds", "1")
+    line = assert_refused(status, err, "nosuch: cannot read file: no such file")
+    assert "give the formula" not in line
+
+
+def test_no_plan_summary_hints_at_samples_and_radius(tmp_path):
+    status, out, err = run_cli("plan", "fig1", "--formula", "F goal1", "--samples", "3", "--radius", "0.01")
+    assert status == 1, err
+    assert ("no plan for 'F goal1' on a roadmap of 4 vertices and 0 edges; more --samples or a larger "
+            "--radius (or --radius auto) may find one") in out

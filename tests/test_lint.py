@@ -24,13 +24,13 @@ def test_ruff_clean():
     assert result.returncode == 0, result.stdout + result.stderr
 
 
-@pytest.mark.xfail(strict=False, reason="the package still has mypy errors that their owners are fixing; "
-                                        "this becomes a hard check once they are gone")
 @pytest.mark.skipif(shutil.which("mypy") is None, reason="mypy is not installed")
-def test_mypy_clean(request):
+def test_mypy_clean(request, tmp_path_factory):
     # No file arguments: mypy checks what pyproject.toml's [tool.mypy] ``files`` names (the package). Its
     # incremental cache lives in pytest's (ignored) cache folder: a full check takes ~20 s, a repeat ~5 s.
-    cache = request.config.cache.mkdir("mypy")
+    # Without pytest's cache plugin (``-p no:cacheprovider``) a fresh folder serves.
+    cache = (request.config.cache.mkdir("mypy") if getattr(request.config, "cache", None) is not None
+             else tmp_path_factory.mktemp("mypy"))
     result = subprocess.run(["mypy", "--cache-dir", str(cache), "--no-error-summary"], cwd=ROOT,
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-6000:] + result.stderr[-2000:]
@@ -39,24 +39,28 @@ def test_mypy_clean(request):
 # A module longer than this many lines must say in its docstring why it is not split.
 MAX_LINES = 500
 # The rule, kept simple so that anyone can check it by eye: some sentence of the module docstring mentions
-# the length ("long", "longer", "length", "lines") *and* gives a reason ("because", "since", "why",
-# "so that", "together", "keeps"). A docstring that merely says "long" somewhere does not pass.
+# the length ("long", "longer", "length", "lines") *and* gives a reason, either with a reason word
+# ("because", "since", "why", "so that", "together", "keeps") or as "N lines: <the reason>". A docstring
+# that merely says "long" somewhere does not pass.
 _LENGTH = re.compile(r"\b(long|longer|length|lines)\b", re.IGNORECASE)
 _REASON = re.compile(r"\b(because|since|why|so that|together|keeps?)\b", re.IGNORECASE)
+_COUNT_THEN_REASON = re.compile(r"\b\d[\d,]* lines\b[^.:;]*[:;] *\S", re.IGNORECASE)
 
 
 def _explains_its_length(docstring: str) -> bool:
     sentences = re.split(r"(?<=[.!?])\s+", " ".join(docstring.split()))
-    return any(_LENGTH.search(s) and _REASON.search(s) for s in sentences)
+    return any((_LENGTH.search(s) and _REASON.search(s)) or _COUNT_THEN_REASON.search(s) for s in sentences)
 
 
 def test_the_length_rule_reads_sentences():
     assert _explains_its_length("Solvers. This module is long because the three solvers share one layout.")
+    assert _explains_its_length("The module is about 550 lines: the policy and its synthesis are one object.")
     assert not _explains_its_length("Draws grid lines. Kept in one place because matplotlib is slow.")
+    assert not _explains_its_length("Draws grid lines: thin and grey.")
     assert not _explains_its_length("A long story.")
+    assert not _explains_its_length("It has 550 lines.")
 
 
-@pytest.mark.xfail(strict=False, reason="some long modules are being split or documented by their owners")
 def test_long_modules_say_why():
     offenders = []
     for path in sorted(PACKAGE.rglob("*.py")):

@@ -9,6 +9,7 @@ true Minkowski sum's boundary.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -523,3 +524,123 @@ def test_random_maps_batch_exact_and_raster_agree(tmp_path_factory, seed, radius
     clear = np.array([lab != frozenset({"obstacle"}) for lab in m.label(P)]) & \
         np.array([lab != frozenset({"obstacle"}) for lab in m.label(Q)])
     assert not np.any(m.raster.collisions(P[batch & clear], Q[batch & clear]))
+
+
+# ------------------------------------------------------------------------------ QA regressions
+
+
+def test_map_yaml_reads_yaml12_exponents_and_refuses_quoted_numbers(tmp_path):
+    # ROS's yaml-cpp reads 1e-1 (no dot) as a number; so do we, in map YAMLs and scenarios alike.
+    pixels = np.full((4, 6), 254, dtype=np.uint8)
+    write_map(tmp_path, "m", pixels)
+    text = (tmp_path / "m.yaml").read_text().replace("resolution: 0.5", "resolution: 5e-1")
+    text = text.replace("- 0.0\n- 0.0\n- 0.0", "- 1E0\n- -2e+0\n- 0")
+    (tmp_path / "m.yaml").write_text(text)
+    grid = read_grid(tmp_path / "m.yaml")
+    assert grid.resolution == 0.5 and grid.origin == (1.0, -2.0)
+    # A quoted number is text, refused naming the entry.
+    (tmp_path / "m.yaml").write_text(text.replace("resolution: 5e-1", "resolution: '0.5'"))
+    with pytest.raises(InputError, match=r"m\.yaml: resolution: expected a number, got '0\.5' \(quoted"):
+        read_grid(tmp_path / "m.yaml")
+    # A huge origin is a number, and the map's extent is then refused as unusable, not an internal error.
+    (tmp_path / "m.yaml").write_text(text.replace("- 1E0", "- 1e20"))
+    with pytest.raises(InputError, match=r"bad\.yaml: map: the map's extent .* unusable"):
+        load_scenario(write_scenario(tmp_path, {"map": "m.yaml", "initial": [0.5, 0.5]}, "bad.yaml"))
+
+
+@pytest.mark.parametrize("edit, entry", [
+    ({"resolution": 10 ** 400}, "resolution: the number is too large"),
+    ({"origin": [0, 10 ** 400, 0]}, r"origin\[1\]: the number is too large"),
+    ({"image": "."}, r"image: image file '\.' is not a regular file \(a directory\)"),
+    ({"image": "/dev/zero"}, r"image: image file '/dev/zero' is not a regular file \(a character device\)"),
+    ({"origin": json.loads("[" * 40 + "]" * 40)}, "lists and mappings are nested more than 32 deep"),
+])
+def test_hostile_map_yaml_entries(tmp_path, edit, entry):
+    write_map(tmp_path, "m", np.full((4, 6), 254, dtype=np.uint8), extra=edit)
+    with pytest.raises(InputError, match=rf"m\.yaml: {entry}"):
+        read_grid(tmp_path / "m.yaml")
+
+
+def test_map_yaml_key_that_is_a_list_and_deep_nesting_are_refused(tmp_path):
+    (tmp_path / "k.yaml").write_text("? [1, 2]\n: 3\nimage: m.pgm\n")
+    with pytest.raises(InputError, match=r"k\.yaml: YAML syntax error at line 1.*not a list or mapping"):
+        read_grid(tmp_path / "k.yaml")
+    (tmp_path / "d.yaml").write_text("image: " + "[" * 3000 + "]" * 3000 + "\n")
+    with pytest.raises(InputError, match=r"d\.yaml: lists and mappings are nested more than"):
+        read_grid(tmp_path / "d.yaml")
+
+
+def test_movingai_huge_header_is_refused(tmp_path):
+    (tmp_path / "w.map").write_text(f"type octile\nheight 1\nwidth {10 ** 30}\nmap\n..\n")
+    with pytest.raises(InputError, match=r"w\.map: line 5: expected 10+ symbols, got 2"):
+        read_movingai(tmp_path / "w.map")
+    (tmp_path / "h.map").write_text(f"type octile\nheight {'9' * 5000}\nwidth 2\nmap\n..\n")
+    with pytest.raises(InputError, match=r"h\.map: height/width: expected whole numbers"):
+        read_movingai(tmp_path / "h.map")
+
+
+def test_fifo_map_and_mask_are_refused(tmp_path):
+    import os
+
+    write_map(tmp_path, "m", np.full((4, 6), 254, dtype=np.uint8))
+    os.mkfifo(tmp_path / "f.yaml")
+    with pytest.raises(InputError, match=r"bad\.yaml: map: map file .*f\.yaml' is not a regular file \(a"):
+        load_scenario(write_scenario(tmp_path, {"map": "f.yaml", "initial": [1.0, 1.0]}, "bad.yaml"))
+    with pytest.raises(InputError, match=r"masks\[0\]: map: map file .* is not a regular file \(a FIFO\)"):
+        load_scenario(write_scenario(tmp_path, {"map": "m.yaml", "initial": [1.0, 1.0],
+                                                "masks": [{"map": "f.yaml", "label": "keep"}]}, "bad.yaml"))
+
+
+@pytest.mark.parametrize("doc_edit", [{"obstacle_label": "free"}, {"free_label": "obstacle"},
+                                      {"obstacle_label": "wall", "free_label": "wall"}])
+def test_walls_and_free_space_need_different_labels(tmp_path, doc_edit):
+    with pytest.raises(InputError, match=r"bad\.yaml: obstacle_label: .* is also the free_label"):
+        load_scenario(_bad(tmp_path, doc_edit))
+
+
+def test_zone_and_mask_with_no_area_keep_their_propositions(tmp_path):
+    """A zone inside a wall and an empty mask: warned about, and their labels are known but never true.
+
+    Oracles: the RegionMap's label of every point (dense sample), Spot's emptiness check through a plan
+    (``F za`` has none, ``G !za`` has one) and the grid MDP's probabilities (0 and 1).
+    """
+    import ltlplan as lp
+    from ltlplan.errors import AbstractionWarning
+
+    pixels = np.full((8, 12), 254, dtype=np.uint8)
+    pixels[2:5, 5:8] = 0                                   # a wall: x in [2.5, 4], y in [1.5, 3]
+    write_map(tmp_path, "base", pixels)
+    write_map(tmp_path, "blank", np.full((8, 12), 254, dtype=np.uint8))
+    doc = {"map": "base.yaml", "robot_radius": 0.1, "initial": [0.5, 0.5],
+           "masks": [{"map": "blank.yaml", "label": "keepout"}],
+           "regions": [{"name": "ZA", "labels": ["za"], "box": [[2.8, 3.6], [1.8, 2.6]]},
+                       {"name": "ZB", "labels": ["zb"], "box": [[0.2, 1.0], [3.0, 3.8]]}]}
+    with pytest.warns(AbstractionWarning) as caught:
+        m = load_scenario(write_scenario(tmp_path, doc))
+    messages = [str(w.message) for w in caught]
+    assert any("regions[0] (ZA) has no area left" in s for s in messages), messages
+    assert any("masks[0] (keepout) has no area left" in s for s in messages), messages
+    assert not any("ZB" in s for s in messages)
+    assert {"za", "keepout", "zb", "obstacle", "free"} <= set(m.propositions)
+    assert m.unused_labels == frozenset({"za", "keepout"})
+    pts = np.random.default_rng(1).uniform([0, 0], [6, 4], size=(5000, 2))
+    assert not any(({"za", "keepout"} & set(labels)) for labels in m.label(pts))
+    assert not lp.plan(m, "F za", samples=150, radius=1.0).found
+    assert lp.plan(m, "G !za & G !keepout & F zb", samples=150, radius=1.0).found
+    mdp = lp.grid_mdp(m, cell=0.5)
+    assert not mdp.has_label("za").any() and not mdp.has_label("keepout").any()
+    assert lp.synthesize(mdp, "F za").probability == 0.0
+    assert lp.synthesize(mdp, "G !keepout").probability == 1.0
+
+
+def test_map_without_walls_still_knows_the_obstacle_label(tmp_path):
+    import warnings
+
+    write_map(tmp_path, "open", np.full((4, 6), 254, dtype=np.uint8))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                      # no walls is no loss: nothing to warn about
+        m = load_scenario(write_scenario(tmp_path, {"map": "open.yaml", "initial": [1.0, 1.0]}))
+    assert m.regions == () and m.propositions == ("free", "obstacle")
+    import ltlplan as lp
+
+    assert lp.plan(m, "G !obstacle & F free", samples=20, radius=1.0).found

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ltlplan.errors import InputError
+from ltlplan.errors import AbstractionWarning, InputError
 from ltlplan.mdp.grid import ACTIONS, grid_mdp, grid_mdp_from_labels, grid_transitions
 from ltlplan.mdp.reachability import max_reachability
 from ltlplan.world.scenario import load_scenario
@@ -543,3 +544,103 @@ def test_write_to_given_paths_and_the_header_counts_the_lines(tmp_path):
     assert (states, choices) == (mdp.num_states, 4 * mdp.num_states)
     with pytest.raises(ValueError, match="keys"):
         write_prism_explicit(mdp, {"tra": tmp_path / "x"})
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Maps ([spec §8]): a cell of whole pixels that does not divide the extent pads D to whole cells
+
+
+def _map_scenario(tmp_path, pixels: np.ndarray, unknown: str, zone=None, initial=(0.5, 0.5)):
+    """A MovingAI map (resolution 1) of the (H, W) bool array ``pixels`` (True: occupied), row 0 on top."""
+    import yaml
+
+    h, w = pixels.shape
+    rows = ["".join("@" if v else "." for v in row) for row in pixels]
+    (tmp_path / "m.map").write_text(f"type octile\nheight {h}\nwidth {w}\nmap\n" + "\n".join(rows) + "\n")
+    doc = {"map": "m.map", "unknown": unknown, "initial": list(initial)}
+    if zone is not None:
+        doc["regions"] = [{"name": "G", "labels": ["goal1"], "box": zone}]
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return load_scenario(path)
+
+
+def _pixel_labels(pixels: np.ndarray, unknown: str, zone, k: tuple[int, int]) -> dict[tuple[int, int], str]:
+    """Oracle from the pixels alone: pad the (Y, X) pixel array to whole cells with the unknown value."""
+    h, w = pixels.shape
+    nx, ny = -(-w // k[0]), -(-h // k[1])
+    blocked = np.full((ny * k[1], nx * k[0]), unknown == "obstacle")      # [Y, X], Y from the bottom
+    blocked[:h, :w] = pixels[::-1]
+    in_zone = np.zeros_like(blocked)
+    if zone is not None:
+        (x0, x1), (y0, y1) = zone
+        in_zone[y0:y1, x0:x1] = True
+    out = {}
+    for i in range(nx):
+        for j in range(ny):
+            block = np.s_[j * k[1]:(j + 1) * k[1], i * k[0]:(i + 1) * k[0]]
+            out[i, j] = "obstacle" if blocked[block].any() else "goal1" if in_zone[block].all() else "free"
+    return out
+
+
+@pytest.mark.parametrize("unknown", ["obstacle", "free"])
+@pytest.mark.parametrize("k", [(2, 2), (3, 2), (2, 4), (1, 3)])
+def test_padded_map_cells_are_labelled_from_the_pixels(tmp_path, unknown, k):
+    rng = np.random.default_rng(sum(k))
+    pixels = rng.random((7, 9)) < 0.15
+    pixels[-1, 0] = False                              # x0's pixel
+    zone = [[4, 9], [3, 7]]                            # reaches D's right and top edges
+    m = _map_scenario(tmp_path, pixels, unknown, zone)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AbstractionWarning)
+        mdp = grid_mdp(m, cell=(float(k[0]), float(k[1])))
+    expected = _pixel_labels(pixels, unknown, zone, k)
+    assert mdp.shape == (-(-9 // k[0]), -(-7 // k[1]))
+    grid = mdp.labels_grid()
+    got = {(i, j): "/".join(grid[i][j]) for i in range(mdp.shape[0]) for j in range(mdp.shape[1])}
+    assert got == expected
+
+
+def test_padded_map_values_equal_storm(tmp_path):
+    stormpy = pytest.importorskip("stormpy")
+    pixels = np.zeros((11, 13), dtype=bool)
+    pixels[2:9, 6] = True
+    pixels[5, 6] = False                              # a gap in the wall
+    m = _map_scenario(tmp_path, pixels, "obstacle", zone=[[10, 13], [8, 11]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AbstractionWarning)
+        mdp = grid_mdp(m, cell=2.0)
+    assert mdp.shape == (7, 6)
+    assert mdp.has_label("obstacle").reshape(mdp.shape)[:, -1].all()      # the top row overhangs D
+    target, avoid = mdp.has_label("goal1"), mdp.has_label("obstacle")
+    assert target.any()
+    ours = max_reachability(mdp.transitions, mdp.row_start, target, avoid=avoid)
+    paths = mdp.to_storm_explicit(tmp_path / "storm")
+    model = stormpy.build_model_from_explicit(paths["tra"], paths["lab"])
+    env = stormpy.environments.sound()
+    env.solver().min_max().precision = stormpy.Rational(1e-12)
+    prop = stormpy.parse_properties('Pmax=? [ !"obstacle" U "goal1" ]')[0]
+    res = stormpy.model_checking(model, prop, only_initial_states=False, environment=env)
+    storm = np.array(res.get_value_vector())
+    assert 0.1 < ours.values[mdp.initial] < 1.0
+    np.testing.assert_allclose(storm, ours.values, atol=2 * ours.epsilon + 1e-9)
+
+
+def test_map_cell_sizes_that_are_not_whole_pixels_are_refused(tmp_path):
+    m = _map_scenario(tmp_path, np.zeros((3, 5), dtype=bool), "obstacle")
+    with pytest.raises(InputError, match=r"not a whole number of map pixels.*multiple of 1") as info:
+        grid_mdp(m, cell=1.5)
+    assert info.value.source == "cell"
+    assert grid_mdp(m, cell=(2.5, 1.5)).shape == (2, 2)      # divides the extent: §5 as before
+    assert grid_mdp(m, cell=2.0).shape == (3, 2)
+
+
+def test_depot_at_quarter_metre_cells():
+    m = load_scenario("depot")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AbstractionWarning)
+        mdp = grid_mdp(m, cell=0.25)
+    assert mdp.shape == (121, 62)                              # 604 / 5 = 120.8, 307 / 5 = 61.4 pixels
+    grid = mdp.has_label("obstacle").reshape(mdp.shape)
+    assert grid[:, -1].all() and grid[-1, :].all()             # both overhanging strips are unknown space
+    assert mdp.has_label("dock_a").any() and mdp.label_sets[mdp.label_index[mdp.initial]] == {"free"}

@@ -47,6 +47,78 @@ def test_path_lengths_equal_ompl_on_random_pairs(kind, paths):
         assert np.abs(wrap_angle(end[:, 2] - ends[rows, 2])).max() < 1e-9
 
 
+def tied_pairs(rng: np.random.Generator, count: int, rho: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pose pairs built to have two shortest paths of equal length: the end pose is the start pose
+    mirrored (about the start's heading line or its normal), turned by π, straight behind or ahead, or
+    at a multiple of ρ; plus the case QA reported."""
+    starts = np.column_stack([rng.uniform(-1, 1, (count, 2)), rng.uniform(-np.pi, np.pi, count)])
+    kind = rng.integers(0, 6, count)
+    d = np.where(kind == 5, rho * rng.integers(1, 5, count), rng.uniform(0, 4 * rho, count))
+    quarter = rng.choice([0.0, np.pi / 2, np.pi, -np.pi / 2], count)
+    a = np.where(kind >= 4, quarter, rng.uniform(-np.pi, np.pi, count))
+    x, y = d * np.cos(a), d * np.sin(a)
+    x = np.where(kind == 3, 0.0, x)
+    mirror = 2 * np.arctan2(y, x)
+    phi = np.select([kind == 0, kind == 1, kind == 2, kind == 3], [0.0, np.pi, mirror, -mirror],
+                    rng.choice([0.0, np.pi / 2, np.pi, -np.pi / 2], count))
+    c, s = np.cos(starts[:, 2]), np.sin(starts[:, 2])
+    ends = np.column_stack([starts[:, 0] + c * x - s * y, starts[:, 1] + s * x + c * y,
+                            wrap_angle(starts[:, 2] + phi)])
+    qa_start = [0.8705203898388696, 0.36119906329463686, 0.6054766116667598]
+    qa_end = [0.7892331050402941, 0.41458956030557, -2.077575509576338]
+    return np.vstack([[qa_start], starts]), np.vstack([[qa_end], ends])
+
+
+def assert_curves_equal_ompl(kind: str, paths, starts: np.ndarray, ends: np.ndarray, rho: float) -> None:
+    """Positions at 9 fractions of each path's length equal OMPL's ``interpolate`` (1e-9)."""
+    ours = paths(starts, ends, rho)
+    fractions = np.linspace(0.0, 1.0, 11)[1:-1]
+    E, F = len(starts), len(fractions)
+    rows = np.repeat(np.arange(E), F)
+    mine = ours.evaluate(rows, np.tile(fractions, E) * ours.length[rows])[:, :2].reshape(E, F, 2)
+    theirs = np.stack([ompl_interpolate(kind, rho, starts[k], ends[k], fractions)[:, :2] for k in range(E)])
+    off = np.abs(mine - theirs).max(axis=(1, 2))
+    assert (off <= 1e-9).all(), f"{int((off > 1e-9).sum())} curves differ from OMPL's, first {np.argmax(off)}"
+    assert not ours.unresolved.any()
+
+
+@pytest.mark.parametrize(("kind", "paths"), [("dubins", dubins_paths), ("reeds_shepp", reeds_shepp_paths)])
+def test_curves_equal_ompl_interpolate_on_random_and_tied_pairs(kind, paths):
+    """The curve, not only its length, is OMPL's: 10,000 random pairs and 3,000 built ties ([spec §9]).
+
+    Where two words tie in length OMPL's pick depends on its own rounding; ties are common for
+    Reeds–Shepp (several percent of random pairs) and in symmetric configurations for both."""
+    rng = np.random.default_rng(23)
+    starts, ends = random_poses(rng, 10_000), random_poses(rng, 10_000)
+    assert_curves_equal_ompl(kind, paths, starts, ends, 0.2)
+    for rho in (0.1, 0.3):
+        assert_curves_equal_ompl(kind, paths, *tied_pairs(rng, 1_500, rho), rho)
+
+
+def test_reeds_shepp_roadmap_edges_follow_ompl_curves():
+    """On an open square every ordered pair whose OMPL curve is within r and stays well inside D is an
+    edge, no pair whose OMPL curve leaves D is, and every edge's curve is OMPL's (QA's scenario)."""
+    from ltlplan.world.scenario import load_scenario
+
+    rho, r = 0.1, 0.5
+    region_map = load_scenario({"bounds": [[0, 1], [0, 1]], "initial": [0.5, 0.5], "regions": []})
+    ts = build_roadmap(region_map, 70, r, robot="reeds-shepp", turning_radius=rho, seed=3)
+    P = ts.points
+    i, j = np.nonzero(~np.eye(len(P), dtype=bool))
+    length = ompl_path_lengths("reeds_shepp", rho, P[i], P[j])
+    keep = length <= r
+    i, j = i[keep], j[keep]
+    fractions = np.linspace(0.0, 1.0, 201)
+    margin = np.array([np.minimum(xy, 1 - xy).min() for xy in
+                       (ompl_interpolate("reeds_shepp", rho, P[a], P[b], fractions)[:, :2]
+                        for a, b in zip(i.tolist(), j.tolist(), strict=True))])
+    edges = {tuple(e) for e in ts.edges.tolist()}
+    is_edge = np.array([(a, b) in edges for a, b in zip(i.tolist(), j.tolist(), strict=True)])
+    assert is_edge[margin > 1e-3].all()
+    assert not is_edge[margin < 0].any()
+    assert_curves_equal_ompl("reeds_shepp", reeds_shepp_paths, P[ts.edges[:, 0]], P[ts.edges[:, 1]], rho)
+
+
 @pytest.mark.parametrize(("kind", "paths"), [("dubins", dubins_paths), ("reeds_shepp", reeds_shepp_paths)])
 def test_points_along_paths_equal_ompl_interpolate(kind, paths):
     rng = np.random.default_rng(5)
@@ -133,6 +205,32 @@ def test_directed_transition_system_exports():
             assert {int(t) for t in listed.replace(" ", "").split(",")} == out[u]
 
 
+def assert_polyline_follows_ompl(kind: str, rho: float, start: np.ndarray, end: np.ndarray, line: np.ndarray,
+                                 length: float, spacing: float) -> None:
+    """A dense polyline of a car's path against OMPL's own curve, from the poses alone.
+
+    Its vertices include every junction of two pieces, so consecutive vertices lie on one piece and the
+    arc length between them is ρ·|Δθ| on an arc and the chord on a segment: that gives each vertex's
+    fraction of the length, where OMPL's ``interpolate`` must give the same position (1e-9). And OMPL's
+    curve, densely sampled, stays within the chord error spacing²/(8ρ) of the polyline: no cusp or
+    junction is cut short.
+    """
+    turn = np.abs(wrap_angle(np.diff(line[:, 2])))
+    chord = np.linalg.norm(np.diff(line[:, :2], axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(np.where(turn > 0, rho * turn, chord))])
+    assert s[-1] == pytest.approx(length, rel=1e-9, abs=1e-12)
+    assert (np.diff(s) <= spacing * (1 + 1e-9)).all()
+    theirs = ompl_interpolate(kind, rho, start, end, s[1:-1] / s[-1])
+    np.testing.assert_allclose(line[1:-1, :2], theirs[:, :2], rtol=0, atol=1e-9)
+    dense = ompl_interpolate(kind, rho, start, end, np.linspace(0.0, 1.0, 801))[:, :2]
+    a, b = line[:-1, :2], line[1:, :2]
+    d = b - a
+    along = np.einsum("mij,ij->mi", dense[:, None] - a[None], d)
+    t = np.clip(along / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
+    gap = np.linalg.norm(a[None] + t[..., None] * d[None] - dense[:, None], axis=2).min(axis=1)
+    assert gap.max() <= spacing ** 2 / (8 * rho) + 1e-9
+
+
 @pytest.fixture(scope="module")
 def car_plans():
     return {robot: plan("fig1", FORMULA, samples=700, radius=0.35, robot=robot, turning_radius=0.05, seed=2)
@@ -182,8 +280,7 @@ def test_plan_json_pose_fields_recheck_with_ompl(car_plans, robot):
         assert (chords <= rho / 20 + 1e-12).all()
         if robot == "dubins":  # no cusps: the polyline is as long as the path, up to chord error
             np.testing.assert_allclose(chords.sum(), length, rtol=1e-3)
-        theirs = ompl_interpolate(kind, rho, np.array(start), np.array(end), np.arange(1, n) / n)
-        np.testing.assert_allclose(line[1:-1, :2], theirs[:, :2], atol=1e-9)
+        assert_polyline_follows_ompl(kind, rho, np.array(start), np.array(end), line, length, rho / 20)
         assert region_map.contains(line[:, :2]).all()
         step = np.diff(line[:, :2], axis=0)
         heading = np.column_stack([np.cos(line[:-1, 2]), np.sin(line[:-1, 2])])
@@ -230,7 +327,8 @@ def test_initial_heading():
     assert DubinsCar(0.1).initial_state(region_map).tolist() == [0.1, 0.1, 1.0]
     assert build_roadmap(region_map, 3, 0.2, robot="dubins", turning_radius=0.1).points[0].tolist() == \
         [0.1, 0.1, 1.0]
-    assert build_roadmap(region_map, 3, 0.2).points[0].tolist() == [0.1, 0.1]  # the point robot ignores θ
+    with pytest.raises(InputError, match=r"^robot: initial has a heading \(3rd entry\).*robot='dubins'"):
+        build_roadmap(region_map, 3, 0.2)  # a point robot has no heading: refuse it rather than drop it
     ts = build_roadmap(fig1(), 5, 0.2, robot="reeds-shepp", turning_radius=0.1)
     assert ts.points[0].tolist() == [0.02, 0.02, 0.0]
 
@@ -330,3 +428,92 @@ def test_start_on_a_boundary_warns_for_a_car():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         build_roadmap(fig1(), 5, 0.3, robot="dubins", turning_radius=0.05)
+
+
+def test_polylines_include_every_junction_and_follow_ompl():
+    """Dense polylines hold every cusp and arc/segment junction exactly, start and end at the poses, keep
+    the spacing, and follow OMPL's curve ([spec §9]); short pieces too (poses close together)."""
+    rng = np.random.default_rng(8)
+    rho, spacing = 0.05, 0.05 / 20
+    for kind, paths in (("reeds_shepp", reeds_shepp_paths), ("dubins", dubins_paths)):
+        starts, ends = random_poses(rng, 40, 0.15), random_poses(rng, 40, 0.15)
+        curves = paths(starts, ends, rho)
+        lines = curves.sample(spacing, ends=ends)
+        for e, line in enumerate(lines):
+            assert line[0].tolist() == [*starts[e, :2], float(wrap_angle(starts[e, 2]))]
+            assert line[-1].tolist() == ends[e].tolist()
+            last = np.flatnonzero(curves.lengths[e])[-1]  # the end of the last piece is the end pose
+            for junction in curves.junctions[e, 1:last + 1, :2]:
+                assert (line[:, :2] == junction).all(axis=1).any()
+            length = float(curves.length[e])
+            assert_polyline_follows_ompl(kind, rho, starts[e], ends[e], line, length, spacing)
+    # A path of length 0 is its two poses.
+    same = np.array([[0.2, 0.3, 0.4]])
+    assert [len(x) for x in reeds_shepp_paths(same, same, rho).sample(spacing, ends=same)] == [2]
+
+
+def test_point_robot_refuses_a_heading(tmp_path):
+    """A third ``initial`` entry is a heading, for car-like robots only ([spec §9]): the point robot and the
+    grid MDP refuse it instead of dropping it; cars keep it."""
+    from ltlplan import grid_mdp
+    from ltlplan.cli import main
+    from ltlplan.world.scenario import load_scenario
+
+    data = {"bounds": [[0, 1], [0, 1]], "initial": [0.5, 0.5, 0.5], "regions": []}
+    region_map = load_scenario(data)
+    message = r"initial has a heading \(3rd entry\).*only car-like robots"
+    with pytest.raises(InputError, match="^robot: " + message + ".*robot='dubins' or 'reeds-shepp'"):
+        plan(region_map, "F free", samples=10, radius=0.3)
+    with pytest.raises(InputError, match=message):
+        build_roadmap(region_map, 10, 0.3, robot="point")
+    with pytest.raises(InputError, match=message):
+        grid_mdp(region_map, cell=0.25)
+    assert plan(region_map, "F free", samples=30, radius=0.6, robot="dubins",
+                turning_radius=0.1).transition_system.points[0].tolist() == [0.5, 0.5, 0.5]
+    scenario = tmp_path / "x.yaml"
+    scenario.write_text("bounds: [[0,1],[0,1]]\ninitial: [0.5,0.5,0.5]\nregions: []\n")
+    for command in ("plan", "mdp"):
+        assert main([command, str(scenario), "--formula", "F free"]) == 2
+    grid_mdp(load_scenario({**data, "initial": [0.5, 0.5]}), cell=0.25)  # two entries: fine
+
+
+def test_huge_and_non_finite_radius():
+    """r larger than D's diameter connects the same pairs as the diameter (point robot); a huge r never
+    overflows the size estimate; inf and nan are refused, naming ``radius`` ([spec §3])."""
+    from ltlplan.cli import main
+
+    diameter = float(np.hypot(1.0, 1.0))
+    huge = build_roadmap(fig1(), 40, 1e308, seed=4)
+    assert np.array_equal(huge.edges, build_roadmap(fig1(), 40, diameter, seed=4).edges)
+    assert build_roadmap(fig1(), 20, 1e308, robot="dubins", turning_radius=0.05).num_edges > 0
+    assert plan("fig1", "F goal1", samples=60, radius=1e308, seed=1).found
+    for bad in (np.inf, np.nan, -np.inf):
+        with pytest.raises(InputError, match="^radius: "):
+            build_roadmap(fig1(), 10, bad)
+        with pytest.raises(InputError, match="^radius: "):
+            plan("fig1", "F goal1", samples=10, radius=bad)
+    assert main(["plan", "fig1", "--formula", "F goal1", "--samples", "40", "--radius", "1e308"]) == 0
+    for bad in ("inf", "nan"):
+        assert main(["plan", "fig1", "--formula", "F goal1", "--radius", bad]) == 2
+
+
+def test_a_tie_ompl_does_not_settle_is_rejected(monkeypatch):
+    """Where no tied candidate is OMPL's curve the path is unresolved, and no edge ([spec §2, §9])."""
+    from ltlplan.motion.curves import LEFT, RIGHT, STRAIGHT, CurvePaths, follow_ompl_on_ties
+
+    start, end = np.array([[0.2, 0.2, 0.0]]), np.array([[0.5, 0.2, 0.0]])  # OMPL: straight ahead
+    turns = np.array([[[LEFT, STRAIGHT, STRAIGHT]], [[RIGHT, STRAIGHT, STRAIGHT]]], dtype=np.int8)
+    lengths = np.full((2, 1, 3), 0.0)
+    lengths[:, 0, 0] = 3.0  # two arcs of equal length, neither of them OMPL's segment
+    near = np.array([[False], [True]])
+    choice, unresolved = follow_ompl_on_ties("dubins", start, end, 0.1, turns, lengths, near, np.array([0]))
+    assert unresolved.tolist() == [True]
+    car = DubinsCar(0.1)
+    real = car.paths(start, end)
+    assert not real.unresolved.any()
+    open_map = RegionMap(np.array([[0.0, 1], [0, 1]]), np.array([0.5, 0.5]), ())
+    assert car.check_edges(open_map, start, end, 1.0)[0].tolist() == [True]
+    marked = CurvePaths(starts=real.starts, turns=real.turns, lengths=real.lengths, rho=real.rho,
+                        word=real.word, words=real.words, unresolved=np.array([True]))
+    monkeypatch.setattr(DubinsCar, "paths", lambda self, s, e: marked)
+    assert car.check_edges(open_map, start, end, 1.0)[0].tolist() == [False]

@@ -36,7 +36,8 @@ def dense_verdict(region_map: RegionMap, paths: CurvePaths) -> tuple[np.ndarray,
     inside = region_map.contains(xy)
     region = region_map.region_index(xy)
     lines = shapely.multilinestrings(shapely.linestrings(boundary_edges(region_map)))
-    near = shapely.distance(shapely.points(xy), lines) < 3 * H
+    gap = shapely.distance(shapely.points(xy), lines)
+    near = gap < 3 * H
     simple = np.zeros(paths.num_paths, dtype=bool)
     suspicious = np.zeros(paths.num_paths, dtype=bool)
     for e in range(paths.num_paths):
@@ -47,7 +48,9 @@ def dense_verdict(region_map: RegionMap, paths: CurvePaths) -> tuple[np.ndarray,
         # Runs of samples near a boundary: more than one, or one without the region change, is a close call.
         runs = np.flatnonzero(np.diff(np.concatenate([[0], nb.astype(int), [0]])) == 1)
         crossing_in_run = len(changes) == 1 and nb[changes[0]]
-        suspicious[e] = len(runs) > len(changes) or (len(changes) == 1 and not crossing_in_run)
+        # A pose on a boundary (random_pairs clips to D) starts or ends no edge ([spec §9]).
+        on_boundary = bool((gap[[sl.start, sl.stop - 1]] < 1e-6).any())
+        suspicious[e] = len(runs) > len(changes) or (len(changes) == 1 and not crossing_in_run) or on_boundary
     return simple, suspicious
 
 

@@ -49,7 +49,7 @@ def test_cost_is_the_walked_length(fig1_plan):
     assert len(p.walked_steps()) == len(p.prefix_states) + len(p.cycle_states)
 
 
-def test_json_follows_contract_section_7(fig1_plan):
+def test_json_follows_spec_section_7(fig1_plan):
     p = fig1_plan
     data = json.loads(json.dumps(p.to_json_dict()))
     assert list(data) == ["found", "formula", "cost", "prefix_states", "cycle_states", "prefix", "cycle",

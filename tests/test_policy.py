@@ -183,7 +183,7 @@ def test_wilson_interval_known_values():
 # JSON, grids, drawing
 
 
-def test_json_document_of_contract_section_7(fig3_policy, tmp_path):
+def test_json_document_of_spec_section_7(fig3_policy, tmp_path):
     p = fig3_policy
     doc = p.to_json_dict()
     assert set(doc) == {"formula", "probability", "epsilon", "shape", "cell_size", "initial_cell", "labels",

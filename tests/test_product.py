@@ -392,3 +392,75 @@ def test_many_small_accepting_components():
     # The nearest pair: 1 to reach it, then 0.5 there and back.
     assert result.cost == pytest.approx(2.0)
     assert result.verify().ok
+
+
+# ------------------------------------------------------------------------------- construction and bounds
+
+
+@given(random_products(), st.booleans())
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_product_graph_is_exactly_the_reachable_brute_force_product(case, directed):
+    """Every reachable product edge, with its weight and nothing else, in canonical (sorted) CSR form."""
+    n, _, edges, lengths, label_index, table, accepting = case
+    Q = table.shape[1]
+    arcs = {}
+    for (x, y), w in zip(edges.tolist(), lengths.tolist(), strict=True):
+        for a, b in ((x, y),) if directed else ((x, y), (y, x)):
+            for q, q2 in itertools.product(range(Q), repeat=2):
+                if table[label_index[b], q, q2]:
+                    arcs[(a * Q + q, b * Q + q2)] = w
+    reached = {q for q in range(Q) if table[label_index[0], 0, q]}
+    frontier = list(reached)
+    while frontier:
+        u = frontier.pop()
+        for (a, b) in arcs:
+            if a == u and b not in reached:
+                reached.add(b)
+                frontier.append(b)
+    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting, directed=directed)
+    assert product.states.tolist() == sorted(reached)
+    graph = product.graph
+    assert graph.has_canonical_format
+    got = {(int(product.states[u]), int(product.states[v])): float(graph[u, v])
+           for u, v in zip(*graph.nonzero(), strict=True)}
+    assert got == {(a, b): w for (a, b), w in arcs.items() if a in reached}
+
+
+@given(random_products(max_vertices=7, max_states=3), st.data())
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_group_bound_equals_the_two_layer_walk_by_brute_force(case, data):
+    """R_S(p) = min over p' in S and e of d(s, e) plus a walk p' -> e -> p of at least one edge."""
+    from ltlplan.planning.product import _Component
+
+    n, _, edges, lengths, label_index, table, accepting = case
+    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting)
+    if product.num_states == 0:
+        return
+    graph = product.graph
+    _, scc = csgraph.connected_components(graph, directed=True, connection="strong")
+    candidates = np.flatnonzero(product.accepting & (np.bincount(scc)[scc] >= 2))
+    if len(candidates) == 0:
+        return
+    c = scc[candidates[0]]
+    members = np.flatnonzero(scc == c)
+    cands = candidates[scc[candidates] == c]
+    position = np.zeros(len(scc), dtype=np.int64)
+    for k in range(scc.max() + 1):
+        position[scc == k] = np.arange(int((scc == k).sum()))
+    ds = csgraph.dijkstra(graph, indices=product.initial, min_only=True)
+    comp = _Component(product, members, cands, ds, scc, position)
+    subset = data.draw(st.lists(st.integers(0, len(cands) - 1), min_size=1, unique=True))
+    positions = np.array(sorted(subset))
+    comp.lower[:] = 0.0
+    comp.group_bound(positions, np.inf)
+    # Brute force on the component: all pairs, W for single edges, D for walks of any length.
+    W = comp.graph.toarray()
+    W[W == 0] = np.inf
+    D = csgraph.floyd_warshall(comp.graph, directed=True)
+    dist = ds[members]
+    plus = np.min(W[:, :, None] + D[None, :, :], axis=1)  # walks of at least one edge
+    sources = comp.candidates[positions]
+    for k, p in zip(positions.tolist(), sources.tolist(), strict=True):
+        want = min(dist[e] + min(plus[s, e] + D[e, p], D[s, e] + plus[e, p])
+                   for s in sources.tolist() for e in range(len(members)))
+        assert comp.lower[k] == pytest.approx(want, rel=1e-12)

@@ -386,3 +386,82 @@ def test_plot_roadmap_without_a_map_and_in_3d():
     ax = plot_roadmap(ts, ax=Figure().add_subplot(), show_vertices=False)
     np.testing.assert_array_equal(edge_segments(ax), ts.points[ts.edges][:, :, :2])
     assert not ax.collections
+
+
+# ------------------------------------------------------------------------------------ PRM*'s radius
+
+
+def test_free_measure_in_2d_follows_first_region_labels_exactly():
+    """An obstacle half hidden under an earlier goal region only blocks its uncovered half."""
+    from fractions import Fraction
+
+    from ltlplan.roadmap.prm import free_measure
+
+    region_map = unit_map([
+        Region.from_box("G", {"goal1"}, [[0.0, 0.25], [0.0, 1.0]]),
+        Region.from_box("O", {"obstacle"}, [[0.125, 0.375], [0.25, 0.75]]),
+        Region.from_polygon("T", {"obstacle"}, [[0.5, 0.5], [1.0, 0.5], [1.0, 1.0]]),
+    ])
+    blocked = Fraction(1, 8) * Fraction(1, 2) + Fraction(1, 8)  # O minus G, and the triangle
+    assert free_measure(region_map) == pytest.approx(float(1 - blocked), abs=1e-12)
+    assert free_measure(unit_map()) == 1.0
+
+
+def test_free_measure_of_overlapping_3d_boxes_by_inclusion_exclusion():
+    from ltlplan.roadmap.prm import free_measure
+
+    region_map = unit_map([Region.from_box("A", {"obstacle"}, [[0, 0.5], [0, 0.5], [0, 0.5]]),
+                           Region.from_box("B", {"obstacle"}, [[0.25, 0.75], [0.25, 0.75], [0.25, 0.75]])],
+                          initial=(0.9, 0.9, 0.9), bounds=((0, 1), (0, 1), (0, 1)))
+    union = 0.125 + 0.125 - 0.25 ** 3
+    assert free_measure(region_map) == pytest.approx(1 - union, abs=1e-12)
+
+
+def test_free_measure_agrees_with_dense_sampling_on_fig1(fig1):
+    from ltlplan.roadmap.prm import free_measure
+
+    g = (np.arange(400) + 0.5) / 400
+    grid = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    labels = fig1.region_labels
+    share = np.mean(["obstacle" not in labels[k] for k in fig1.region_index(grid).tolist()])
+    assert free_measure(fig1) == pytest.approx(share, abs=5e-3)
+
+
+@pytest.mark.parametrize("samples", [0, 1, 99, 12_345])
+def test_auto_radius_is_prm_star_bound_times_1_1(samples):
+    """r = 1.1 · 2 (1 + 1/d)^(1/d) (μ(X_free)/ζ_d)^(1/d) (log n / n)^(1/d), n = m + 1 (d = 2: ζ_2 = π)."""
+    import math
+
+    from ltlplan.roadmap.prm import prm_star_radius
+
+    region_map = unit_map([Region.from_box("O", {"obstacle"}, [[0.2, 0.4], [0.0, 0.5]])])
+    n = max(samples + 1, 2)
+    want = 1.1 * 2 * math.sqrt(1.5) * math.sqrt(0.9 / math.pi) * math.sqrt(math.log(n) / n)
+    assert prm_star_radius(region_map, samples) == pytest.approx(want, rel=1e-12)
+    ts = build_roadmap(region_map, min(samples, 300), "auto", seed=1)
+    assert ts.stats["radius"] == prm_star_radius(region_map, min(samples, 300))
+    assert np.array_equal(ts.edges, build_roadmap(region_map, min(samples, 300), ts.stats["radius"],
+                                                  seed=1).edges)
+
+
+def test_auto_radius_is_refused_where_it_is_undefined():
+    from ltlplan.planning.planner import plan
+
+    with pytest.raises(InputError) as info:
+        build_roadmap(two_region_map(), 10, "automatic")
+    assert info.value.source == "radius"
+    with pytest.raises(InputError) as info:
+        build_roadmap(two_region_map(), 10, "auto", robot="dubins", turning_radius=0.1)
+    assert info.value.source == "radius"
+    with pytest.raises(InputError) as info:
+        plan(two_region_map(), "F goal1", radius="auto", until_found=True)
+    assert info.value.source == "radius"
+
+
+def test_3d_point_samples_are_uniform_beyond_pi():
+    """Only a pose's heading wraps at π: a 3-D point's z ∈ [π, 5] is sampled like any other value."""
+    region_map = unit_map(initial=(0.5, 0.5, 0.5), bounds=((0, 1), (0, 1), (0, 5.0)))
+    z = build_roadmap(region_map, 4000, 0.05, seed=0).points[1:, 2]
+    share = np.mean(z >= np.pi)
+    expected = (5 - np.pi) / 5
+    assert abs(share - expected) < 4 * np.sqrt(expected * (1 - expected) / len(z))

@@ -110,6 +110,52 @@ def test_in_regions_samples_inside_the_chosen_region(seed, k):
     assert np.all(region_map.region_index(points) == k)
 
 
+def test_in_regions_is_uniform_over_the_region():
+    """Pieces are drawn by measure (one vectorized draw for all points): the share of samples in each cell
+    of a 10 × 10 grid matches the exact area of region ∩ cell (shapely), for the triangle with a hole."""
+    import shapely
+
+    region_map = corridor_map()
+    geometry = RegionGeometry.from_region_map(region_map)
+    weights = np.zeros(geometry.num_regions)
+    weights[2] = 1.0
+    points = geometry.in_regions(weights, 40_000, np.random.default_rng(5))
+    cells = np.clip((points * 10).astype(int), 0, 9)
+    observed = np.bincount(cells[:, 0] * 10 + cells[:, 1], minlength=100) / len(points)
+    polygon = region_map.regions[2].geometry
+    expected = np.array([shapely.box(i / 10, j / 10, (i + 1) / 10, (j + 1) / 10).intersection(polygon).area
+                         for i in range(10) for j in range(10)]) / polygon.area
+    assert 0.5 * np.abs(observed - expected).sum() < 0.02  # total variation; about 0.005 by chance
+
+
+@pytest.mark.parametrize("name", ["fig1", "narrow_passage.yaml", "small_goals.yaml", "boxes3d.yaml",
+                                  "maze.yaml"])
+def test_lattice_edges_are_the_simple_edge_rule(name, fig1):
+    """The lattice's shortcut (edges clear of every region's box skip the rule) changes no answer: the
+    oracle is the simple-edge rule on every lattice edge, at two spacings, and on random short segments."""
+    from ltlplan.roadmap.sampling.lead import _LATTICE_NUDGE, _lattice_edges
+
+    region_map = fig1 if name == "fig1" else load_scenario(SCENARIO_DIR / name)
+    bounds = np.asarray(region_map.bounds, dtype=float)
+    dim = len(bounds)
+    for cells in (8, 23):
+        shape = np.full(dim, cells)
+        index = np.indices(tuple(shape)).reshape(dim, -1).T
+        points = bounds[:, 0] + (index + 0.5 + _LATTICE_NUDGE[:dim]) * (bounds[:, 1] - bounds[:, 0]) / shape
+        strides = np.array([cells ** (dim - 1 - a) for a in range(dim)])
+        edges = np.concatenate([np.stack([np.flatnonzero(index[:, a] < cells - 1),
+                                          np.flatnonzero(index[:, a] < cells - 1) + strides[a]], axis=1)
+                                for a in range(dim)])
+        exact = region_map.simple_edges(points[edges[:, 0]], points[edges[:, 1]])
+        assert np.array_equal(_lattice_edges(region_map, points, edges), exact)
+    rng = np.random.default_rng(1)
+    a = bounds[:, 0] + rng.random((500, dim)) * (bounds[:, 1] - bounds[:, 0])
+    b = np.clip(a + rng.normal(scale=0.05, size=a.shape), bounds[:, 0], bounds[:, 1])
+    pairs = np.arange(1000).reshape(2, -1).T
+    both = np.concatenate([a, b])
+    assert np.array_equal(_lattice_edges(region_map, both, pairs), region_map.simple_edges(a, b))
+
+
 def test_region_volumes_are_exact():
     geometry = RegionGeometry.from_region_map(corridor_map())
     triangle = 0.5 * 0.3 * 0.25 - 0.5 * 0.06 * 0.05
@@ -345,7 +391,33 @@ def test_same_seed_same_roadmap(fig1):
     assert tuple(a.stats["guided_components"]) == COMPONENTS
 
 
-def test_guided_roadmap_has_exactly_the_contract_edges(fig1):
+def test_the_cache_changes_no_roadmap(fig1):
+    """A cache shared across calls gives the roadmaps of no cache; another formula or r is another entry."""
+    cache: dict = {}
+    runs = ((FIG1_FORMULA, 0.2, 3), (FIG1_FORMULA, 0.2, 4), ("G !obstacle & F goal2", 0.2, 3),
+            (FIG1_FORMULA, 0.25, 3))
+    for formula, radius, seed in runs:
+        cold = guided_roadmap(fig1, formula, 120, radius, seed=seed)
+        warm = guided_roadmap(fig1, formula, 120, radius, seed=seed, cache=cache)
+        assert np.array_equal(cold.points, warm.points) and np.array_equal(cold.edges, warm.edges)
+    assert len(cache) == 3
+
+
+def test_guided_roadmap_finishes_uniformly_once_a_lasso_exists(fig1):
+    """Once the product read before a batch finds an accepting lasso, the rest of m is one uniform batch:
+    the roadmap still has m samples, and the lasso existed on the roadmap before that batch."""
+    ts = guided_roadmap(fig1, "G !obstacle & F goal1", 400, 0.2, seed=2)
+    batches = ts.stats["batches"]
+    assert ts.num_states == 401 and sum(b["points"] for b in batches) == 400
+    assert [b["sampler"] for b in batches] == ["guided", "uniform"]
+    assert ts.stats["guided_components"]["uniform"] >= batches[-1]["points"]
+    k = 1 + batches[0]["points"]  # the vertices before the uniform batch; edges among them stay the same
+    keep = np.all(np.asarray(ts.edges) < k, axis=1)
+    before = TransitionSystem.from_arrays(ts.points[:k], np.asarray(ts.edges)[keep], ts.labels[:k])
+    assert product_reachability(before, buchi_automaton("G !obstacle & F goal1", fig1.propositions)).found
+
+
+def test_guided_roadmap_has_exactly_the_specified_edges(fig1):
     """Only the samples are biased: the edges are still every simple pair within r ([spec §3])."""
     ts = guided_roadmap(fig1, FIG1_FORMULA, 80, 0.2, seed=4)
     with RoadmapBuilder(fig1, 0.2, seed=0) as builder:
@@ -459,15 +531,19 @@ def test_until_found_finds_an_easy_plan_quickly(fig1, sampler):
 
 def test_uniform_until_found_equals_the_fixed_sample_planner(fig1):
     """The uniform anytime loop draws OMPL's sample sequence: with k samples it has the roadmap of
-    ``build_roadmap(k)``, so its first success is where the fixed-m planner starts to succeed."""
-    plan = plan_until_found(fig1, FIG1_FORMULA, radius=0.2, seed=7, sampler="uniform", max_samples=2000,
-                            batch=20)
-    needed = plan.transition_system.stats["until_found"]["samples_needed"]
-    fixed = plan_on_transition_system(build_roadmap(fig1, needed, 0.2, seed=7), FIG1_FORMULA)
-    assert fixed.found and fixed.cost == pytest.approx(plan.cost, abs=1e-12)
-    assert np.array_equal(fixed.transition_system.points, plan.transition_system.points)
-    before = plan_on_transition_system(build_roadmap(fig1, needed - 20, 0.2, seed=7), FIG1_FORMULA)
-    assert not before.found
+    ``build_roadmap(k)``, so its first success is where the fixed-m planner starts to succeed (to a
+    batch: constant batches, and the default doubling ones)."""
+    for growth in (1.0, None):
+        extra = {} if growth is None else {"growth": growth}
+        plan = plan_until_found(fig1, FIG1_FORMULA, radius=0.2, seed=7, sampler="uniform", max_samples=2000,
+                                batch=20, **extra)
+        info = plan.transition_system.stats["until_found"]
+        needed = info["samples_needed"]
+        fixed = plan_on_transition_system(build_roadmap(fig1, needed, 0.2, seed=7), FIG1_FORMULA)
+        assert fixed.found and fixed.cost == pytest.approx(plan.cost, abs=1e-12)
+        assert np.array_equal(fixed.transition_system.points, plan.transition_system.points)
+        before = needed - info["batches"][-1]  # the previous check
+        assert not plan_on_transition_system(build_roadmap(fig1, before, 0.2, seed=7), FIG1_FORMULA).found
 
 
 @pytest.mark.parametrize(("kwargs", "source"), [

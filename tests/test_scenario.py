@@ -144,6 +144,8 @@ BAD = [
     (("regions", 0, "polygon"), [[-0.1, 0.1], [0.3, 0.1], [0.3, 0.4]], ["regions[0] (R1) is not inside"]),
     # non-numeric and malformed values
     (("bounds", 0, 1), "abc", ["bounds[0][1]: expected a number, got 'abc'"]),
+    (("bounds", 0, 1), "1", ["bounds[0][1]: expected a number, got '1' (quoted, so text"]),
+    (("bounds", 0, 1), 10 ** 400, ["bounds[0][1]: the number is too large"]),
     (("bounds", 0, 1), True, ["bounds[0][1]: expected a number, got True"]),
     (("initial", 1), None, ["initial[1]: expected a number, got None"]),
     (("initial", 1), float("nan"), ["initial[1]: expected a finite number"]),
@@ -196,9 +198,10 @@ def test_yaml_and_json_files_read_the_same(tmp_path):
     np.testing.assert_array_equal(a.region_index(pts), b.region_index(pts))
 
 
-def test_file_name_defaults_the_name_and_numbers_as_text(tmp_path):
+def test_file_name_defaults_the_name_and_yaml12_numbers(tmp_path):
+    # YAML 1.2 floats without a dot (1e1, 1E1, -2e+0) are numbers, as ROS's yaml-cpp reads them.
     f = tmp_path / "room.yml"
-    f.write_text("bounds: [[0, 1e1], ['0', 1.0e+1]]\ninitial: [1e-1, 0.1]\nregions: []\n")
+    f.write_text("bounds: [[0, 1e1], [-0e+0, 1.0e+1]]\ninitial: [1e-1, 1E-1]\nregions: []\n")
     m = load_scenario(f)
     assert m.name == "room"
     np.testing.assert_array_equal(m.bounds, [[0, 10], [0, 10]])

@@ -4,7 +4,9 @@ This module holds the parser and the one error boundary; each subcommand lives i
 (:mod:`~ltlplan.cli.plan`, :mod:`~ltlplan.cli.mdp`, :mod:`~ltlplan.cli.demo`) with ``register(commands)``
 and ``run(args, ctx) -> int``, and writes files only through :mod:`ltlplan.cli.outputs`. A new subcommand
 is one more ``register`` line in :func:`build_parser`; its ``set_defaults`` gives ``run``, ``options`` (its
-table from library parameter names to option names) and ``memory_advice``.
+table from library parameter names to option names) and ``memory_advice``, each of the last two either
+fixed or a function of the parsed arguments (``plan --until-found`` spends ``--max-samples``, not
+``--samples``).
 
 Exit status, for every command: 0 success; 1 ``plan`` found no plan; 2 bad input of any kind (files,
 options, formulas, output paths, a job too large for this machine) with one line on stderr and nothing
@@ -52,7 +54,8 @@ __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NOT_FOUN
 USER_WARNINGS = (AbstractionWarning, PrecisionWarning)
 
 _EPILOG = """exit status: 0 success, 1 plan found no plan, 2 bad input (one line on stderr, nothing written),
-3 internal error (rerun with --debug for the traceback), 130 interrupted"""
+3 internal error (rerun with --debug for the traceback), 130 interrupted, 141 standard output closed by its
+reader"""
 
 
 def build_parser() -> Parser:
@@ -108,7 +111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace, debug: bool) -> int:
-    options: Mapping[str, str] = getattr(args, "options", {})
+    options_of = getattr(args, "options", {})
+    options: Mapping[str, str] = options_of(args) if callable(options_of) else options_of
     outputs = Outputs()
     ctx = Context(outputs, progress=_is_terminal(sys.stderr), options=options)
     with warnings.catch_warnings(record=True) as caught, _interrupts_recorded(ctx.interrupts):
@@ -125,7 +129,8 @@ def _run(args: argparse.Namespace, debug: bool) -> int:
             _error(_one_line(exc.renamed(options)))
             return EXIT_BAD_INPUT
         except MemoryError:
-            advice = getattr(args, "memory_advice", "try a smaller job")
+            advice_of = getattr(args, "memory_advice", "try a smaller job")
+            advice = advice_of(args) if callable(advice_of) else advice_of
             _error(f"out of memory: this job is too large for this machine ({advice})")
             return EXIT_BAD_INPUT
         except KeyboardInterrupt:

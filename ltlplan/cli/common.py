@@ -43,7 +43,10 @@ class Parser(argparse.ArgumentParser):
                           help="on an internal error, print the traceback")
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+        # Every error of the program starts "ltlplan: error:" (docs/cli.md); the subcommand follows.
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        where = f"{command}: " if command else ""
+        self.exit(EXIT_BAD_INPUT, f"ltlplan: error: {where}{message}\n")
 
 
 def _number(text: str, kind: type) -> float:

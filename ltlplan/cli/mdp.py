@@ -30,7 +30,8 @@ PRISM_EXTENSIONS = ("tra", "lab", "sta")
 def register(commands: argparse._SubParsersAction) -> None:
     """Add the ``mdp`` subcommand."""
     m = commands.add_parser("mdp", help="maximize the probability of a formula on a grid MDP ([PPFM §5])")
-    m.add_argument("scenario", help="2-D scenario file (YAML or JSON) or a built-in name")
+    m.add_argument("scenario",
+                   help="2-D scenario file (YAML or JSON) or a built-in name (see 'ltlplan scenarios')")
     m.add_argument("--formula", required=True, help="LTL formula in Spot syntax")
     m.add_argument("--cell", type=finite_float, nargs="+", default=[0.1], metavar="H",
                    help="cell size H, or HX HY (default 0.1)")

@@ -16,7 +16,8 @@ inputs. The rules ([spec §10]):
   then creates the output's temporary file in the target's own directory, which is the test that also
   holds for root and for read-only or special file systems (``/proc``), where ``os.access`` can say yes;
 * ``-`` is standard output, for the options that allow it (``--json``); the run's summary then moves to
-  standard error.
+  standard error, and the document is written in chunks (:func:`write_stdout`) so that a reader leaving
+  part way (``| head -c 10``) ends the run with status 141 whatever the size.
 
 Why the outputs appear together or not at all: each output is written completely into its temporary file,
 which lies in the target's own directory, so that the final ``os.replace`` is an atomic rename on one file
@@ -27,11 +28,13 @@ Between the first and the last rename an interrupt is ignored (the run is comple
 take microseconds), and each target is checked once more just before the renames, so a device node that
 appeared meanwhile is not replaced. What remains possible is only a race with another process that
 changes the directory during those microseconds. New files get the usual permissions, ``0o666 & ~umask``.
+The module is a little over 500 lines because every write of the command line, with its checks, is here.
 """
 
 from __future__ import annotations
 
 import contextvars
+import io
 import json
 import os
 import signal
@@ -453,8 +456,7 @@ class Outputs:
             self._committed = True
         for target in self._targets:
             if target.stdout and target.text is not None:
-                sys.stdout.write(target.text)
-                sys.stdout.flush()
+                write_stdout(target.text)
 
     def given_paths(self) -> list[str]:
         """The declared outputs as the user named them."""
@@ -483,3 +485,27 @@ class Outputs:
                  tb: TracebackType | None) -> None:
         if not self._committed:
             self.discard()
+
+
+def write_stdout(text: str) -> None:
+    """Write ``text`` to standard output, raising BrokenPipeError if its reader goes away meanwhile.
+
+    One large ``write`` to a pipe whose reader exits part way (``| head -c 10``) returns a short count
+    rather than failing, and Python's buffered stream then drops the rest silently; writing the bytes
+    in chunks with ``os.write`` sees the short count and the next chunk fails with EPIPE, so the error
+    boundary reports exit status 141 whatever the size ([spec §10]).
+    """
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError, io.UnsupportedOperation):   # a captured stream (tests)
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    sys.stdout.flush()
+    data = memoryview(text.encode(sys.stdout.encoding or "utf-8"))
+    while data:
+        written = os.write(fd, data[:_STDOUT_CHUNK])
+        data = data[written:]
+
+
+_STDOUT_CHUNK = 1 << 16

@@ -28,18 +28,34 @@ DEFAULT_SAMPLES = 100
 OPTIONS = {"samples": "--samples", "radius": "--radius", "seed": "--seed", "sampler": "--sampler",
            "search_budget": "--search-budget", "max_samples": "--max-samples", "formula": "--formula",
            "robot": "--robot", "turning_radius": "--turning-radius", "smv": "--smv",
-           "waypoints": "--waypoints"}
+           "waypoints": "--waypoints", "until_found": "--until-found"}
 MEMORY_ADVICE = "lower --samples or --radius"
+
+
+def _options(args: argparse.Namespace) -> dict[str, str]:
+    """OPTIONS for this run: with --until-found the roadmap's sample count is spent from --max-samples."""
+    return {**OPTIONS, "samples": "--max-samples"} if args.until_found else OPTIONS
+
+
+def _memory_advice(args: argparse.Namespace) -> str:
+    return "lower --max-samples or --radius" if args.until_found else MEMORY_ADVICE
+
+
+def _radius(text: str) -> float | str:
+    """A positive number, or ``auto`` (PRM*'s radius for the sample count)."""
+    return "auto" if text.strip().lower() == "auto" else positive_float(text)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     """Add the ``plan`` subcommand."""
     p = commands.add_parser("plan", help="plan a trajectory on a PRM roadmap ([PPFM §4])")
-    p.add_argument("scenario", help="scenario file (YAML or JSON) or a built-in name (fig1, fig3)")
+    p.add_argument("scenario",
+                   help="scenario file (YAML or JSON) or a built-in name (see 'ltlplan scenarios')")
     p.add_argument("--formula", required=True, help="LTL formula in Spot syntax")
     p.add_argument("--samples", type=nonnegative_int, default=None,
                    help=f"number of samples m (default {DEFAULT_SAMPLES}; not with --until-found)")
-    p.add_argument("--radius", type=positive_float, default=0.2, help="connection radius r (default 0.2)")
+    p.add_argument("--radius", type=_radius, default=0.2,
+                   help="connection radius r (default 0.2), or 'auto': PRM*'s radius for --samples")
     p.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     p.add_argument("--sampler", choices=("uniform", "guided"), default="uniform")
     p.add_argument("--robot", choices=("point", "dubins", "reeds-shepp"), default="point",
@@ -59,7 +75,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--smv", metavar="OUT.smv", help="the roadmap as a NuSMV model with LTLSPEC !(formula)")
     p.add_argument("--waypoints", metavar="OUT.yaml",
                    help="the plan as poses (x, y, yaw) in the map frame: prefix, then one pass of the cycle")
-    p.set_defaults(run=run, options=OPTIONS, memory_advice=MEMORY_ADVICE)
+    p.set_defaults(run=run, options=_options, memory_advice=_memory_advice)
 
 
 def _planner_arguments(args: argparse.Namespace) -> dict[str, Any]:
@@ -139,7 +155,14 @@ def print_plan(result: Any, ctx: Context) -> None:
         ctx.say(f"until found: {'no plan within' if needed is None else f'a plan exists after {needed} of'} "
                 f"at most {anytime['max_samples']} samples{why}")
     if not result.found:
-        ctx.say(f"no satisfying trajectory on this roadmap for {result.formula!r}")
+        hint = ""
+        if anytime is None:
+            auto = " (or --radius auto)" if ts.robot is None else ""
+            hint = f"; more --samples or a larger --radius{auto} may find one"
+        elif anytime.get("stopped") != "automaton":
+            hint = "; a larger --max-samples or --radius may find one"
+        ctx.say(f"no plan for {result.formula!r} on a roadmap of {ts.num_states} vertices and "
+                f"{len(ts.edges)} edges{hint}")
         return
     status = "optimal" if result.optimal else f"best found, optimum >= {result.lower_bound:.6g}"
     ctx.say(f"plan: prefix {len(result.prefix_states)} states, cycle {len(result.cycle_states)} states, "

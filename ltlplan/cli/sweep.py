@@ -83,6 +83,12 @@ def _cases(args: argparse.Namespace) -> list:
             radius = args.radius or case.radius
             cases.append(SweepCase(case.name, case.scenario, formula, radius))
             continue
+        from ltlplan.world import builtins
+
+        if not Path(given).exists() and given not in builtins.available():
+            raise InputError(f"cannot read file: no such file (and no benchmark or built-in scenario of that "
+                             f"name; the benchmarks are {', '.join(SCENARIOS)}, the built-ins "
+                             f"{', '.join(builtins.available())})", source=given)
         if args.formula is None:
             raise InputError(f"{given!r} is not a benchmark, so give the formula to run it with",
                              source="--formula")

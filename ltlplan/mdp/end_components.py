@@ -12,9 +12,10 @@ often form an end component (Baier & Katoen, *Principles of Model Checking*, Thm
 * full LTL: ``Pmax[parity]`` is the maximal probability of reaching an *accepting* end component.
 
 **Why the decomposition is correct.** :func:`maximal_end_components` runs the classical fixpoint (Baier &
-Katoen, Alg. 47), vectorized per round: take the strongly connected components (SCCs) of the graph of the
-remaining choices, drop every choice with a successor outside its own SCC, drop states left without a
-choice (and, transitively, the choices that can reach them), repeat. Every end component is strongly
+Katoen, Alg. 47), one compiled pass per round (:mod:`ltlplan.mdp._kernels`; the SCCs by scipy): take the
+strongly connected components (SCCs) of the graph of the remaining choices, drop every choice with a
+successor outside its own SCC, drop states left without a choice (and, transitively, the choices that can
+reach them), repeat. Every end component is strongly
 connected under choices that never leave it, so it lies inside one SCC of every round and none of its
 choices is ever dropped: each MEC survives. When nothing changes, every remaining SCC is closed under its
 remaining choices and strongly connected, so it is an end component, and maximal because it contains
@@ -84,14 +85,14 @@ def maximal_end_components(
 ) -> EndComponents:
     """Return the maximal end components of the sub-MDP on ``states`` using ``choices`` ([PPFM §5.2]).
 
-    The classical fixpoint (Baier & Katoen, ch. 10), vectorized per round: take the strongly connected
-    components of the graph of the remaining choices
-    (``scipy.sparse.csgraph.connected_components(connection="strong")``), drop every choice with a
-    successor outside its own SCC, drop states with no choice left, and repeat until nothing changes.
-    Two refinements keep the number of rounds small: a state's loss of its last choice is propagated
-    backwards at once (through a reverse index of the entries, one vectorized layer at a time), and an SCC
-    that loses no choice in a round is a MEC already (every MEC lies inside one SCC of every round), so it
-    is settled and leaves the search.
+    The classical fixpoint (Baier & Katoen, ch. 10): take the strongly connected components of the graph
+    of the remaining choices (``scipy.sparse.csgraph.connected_components(connection="strong")`` on a
+    state graph built by a compiled pass, one edge per state pair), drop every choice with a successor
+    outside its own SCC, drop states with no choice left, and repeat until nothing changes. Two
+    refinements keep the number of rounds small: a state's loss of its last choice is propagated
+    backwards at once (a worklist over the reverse graph), and an SCC that loses no choice in a round is a
+    MEC already (every MEC lies inside one SCC of every round), so it is settled and leaves the search.
+    The rounds' loops are numba-compiled (:mod:`ltlplan.mdp._kernels`).
 
     Parameters
     ----------
@@ -110,88 +111,60 @@ def maximal_end_components(
     -------
     EndComponents
     """
-    P = sp.csr_matrix(P)
-    row_start = np.asarray(row_start, dtype=np.int64)
-    n = row_start.shape[0] - 1
-    num_rows = int(row_start[-1])
+    return _mecs(_Graph(P, row_start), states, choices, required)
+
+
+class _Graph:
+    """An MDP with its reverse graph (for each state, the rows with an entry into it), built once and
+    shared by every decomposition and search on it. Zero entries are dropped: they are no successors."""
+
+    def __init__(self, P: sp.csr_matrix, row_start: np.ndarray) -> None:
+        from ltlplan.mdp import _kernels
+
+        P = sp.csr_matrix(P)
+        if P.nnz and P.data.min() <= 0:
+            P = P.copy()
+            P.data[P.data < 0] = 0
+            P.eliminate_zeros()
+        self.P = P
+        self.row_start = np.asarray(row_start, dtype=np.int64)
+        self.n = self.row_start.shape[0] - 1
+        self.num_rows = int(self.row_start[-1])
+        self.index = np.int32 if max(self.num_rows, self.n, P.nnz) < 2**31 - 1 else np.int64
+        self.row_state = np.empty(self.num_rows, dtype=self.index)
+        _kernels.row_states(self.row_start, self.row_state)
+        self.rev_row = np.empty(P.nnz, dtype=self.index)
+        self.rev_ptr = _kernels.reverse_rows(P.indptr, P.indices, P.data, self.n, self.rev_row,
+                                             np.empty(P.nnz, dtype=bool))
+
+
+def _mecs(g: _Graph, states: np.ndarray | None, choices: np.ndarray | None,
+          required: np.ndarray | None) -> EndComponents:
+    """:func:`maximal_end_components` on a prepared graph: compiled rounds, SCCs by scipy."""
+    from ltlplan.mdp import _kernels
+
+    P, n, row_start = g.P, g.n, g.row_start
     states = np.ones(n, dtype=bool) if states is None else np.asarray(states, dtype=bool)
-    choices = np.ones(num_rows, dtype=bool) if choices is None else np.asarray(choices, dtype=bool)
-    required = None if required is None else np.asarray(required, dtype=bool)
-
-    row_state = row_states(row_start)
-    entry_row = np.repeat(np.arange(num_rows), np.diff(P.indptr))
-    positive = P.data > 0
-    entry_row, entry_dst = entry_row[positive], P.indices[positive]
-
-    alive = choices & states[row_state]
-    alive[entry_row[~states[entry_dst]]] = False
-    keep = alive[entry_row]
-    entry_row, entry_dst = entry_row[keep], entry_dst[keep]
-    count = np.bincount(row_state[alive], minlength=n)
-    # Rows entering each state: when a state loses its last choice, every choice that can reach it dies.
-    into = sp.csr_matrix((np.ones(entry_row.shape[0], dtype=np.int8), (entry_dst, entry_row)),
-                         shape=(n, num_rows))
-
-    stamp = np.zeros(num_rows, dtype=np.int64)
-
-    def kill(rows: np.ndarray) -> None:
-        """Remove ``rows`` and, layer by layer, every choice that can reach a state left without one."""
-        while rows.size:
-            rows = rows[alive[rows]]
-            # Keep one copy of each row: the last write to ``stamp`` wins (no sort, no hash).
-            stamp[rows] = np.arange(rows.shape[0])
-            rows = rows[stamp[rows] == np.arange(rows.shape[0])]
-            alive[rows] = False
-            lost = np.bincount(row_state[rows], minlength=n)
-            count[:] -= lost
-            emptied = np.flatnonzero((count == 0) & (lost > 0))
-            rows = into[emptied].indices if emptied.size else rows[:0]
-
-    kill(into[np.flatnonzero(count == 0)].indices)
-
+    choices = np.ones(g.num_rows, dtype=bool) if choices is None else np.asarray(choices, dtype=bool)
+    use_required = required is not None
+    required = np.zeros(n, dtype=bool) if required is None else np.asarray(required, dtype=bool)
+    alive, count = _kernels.mec_start(P.indptr, P.indices, P.data, row_start, g.rev_ptr, g.rev_row,
+                                      g.row_state, states, choices)
     component = np.full(n, -1, dtype=np.int64)
-    stays = np.zeros(num_rows, dtype=bool)
-    found = 0
-    rounds = 0
-    while alive.any():
+    stays = np.zeros(g.num_rows, dtype=bool)
+    g_indptr = np.empty(n + 1, dtype=g.index)
+    g_indices = np.empty(P.nnz, dtype=g.index)
+    found = rounds = 0
+    left = bool(count.any())
+    while left:
         rounds += 1
-        keep = alive[entry_row]
-        entry_row, entry_dst = entry_row[keep], entry_dst[keep]
-        entry_src = row_state[entry_row]
-        # Rows of P are grouped by state, so the graph's CSR is the kept entries in order. csgraph needs it
-        # canonical (scipy 1.17's strong components do not terminate on repeated column indices).
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(entry_src, minlength=n))])
-        graph = sp.csr_matrix((np.ones(entry_dst.shape[0]), entry_dst.copy(), indptr), shape=(n, n))
-        graph.sum_duplicates()  # in place, hence the copy
+        # The graph of the alive choices, one edge per state pair (scipy's strong components want that).
+        m = _kernels.mec_graph(P.indptr, P.indices, row_start, alive, count, g_indptr, g_indices)
+        graph = sp.csr_matrix((np.ones(m, dtype=np.int8), g_indices[:m], g_indptr), shape=(n, n))
         num_scc, scc = csgraph.connected_components(graph, directed=True, connection="strong")
-        live = count > 0
-        scc = np.where(live, scc, -1)
-        doomed = np.zeros(num_rows, dtype=bool)
-        if required is not None:
-            wanted = np.zeros(num_scc + 1, dtype=bool)
-            wanted[scc[required & live]] = True
-            doomed |= alive & ~wanted[scc[row_state]]
-        leaving = entry_row[scc[entry_dst] != scc[entry_src]]
-        doomed[leaving] = True
-        doomed &= alive
-        # An SCC that loses no choice is an end component, and maximal: every MEC lies inside one SCC of
-        # every round. It is settled now and leaves the search; the rest is peeled and decomposed again.
-        broken = np.zeros(num_scc + 1, dtype=bool)
-        broken[scc[row_state[doomed]]] = True
-        settled = live & ~broken[scc]
-        if settled.any():
-            present = np.zeros(num_scc + 1, dtype=bool)
-            present[scc[settled]] = True
-            component[settled] = found + (np.cumsum(present) - 1)[scc[settled]]
-            found += int(present.sum())
-            settled_rows = alive & settled[row_state]
-            stays |= settled_rows
-            alive[settled_rows] = False
-            count[settled] = 0
-            doomed[into[np.flatnonzero(settled)].indices] = True
-            doomed &= alive
-        kill(np.flatnonzero(doomed))
-
+        found, left = _kernels.mec_round(P.indptr, P.indices, row_start, g.rev_ptr, g.rev_row, g.row_state,
+                                         alive, count, scc, num_scc, required, use_required, component,
+                                         stays, found)
     return EndComponents(component=component, stays=stays, count=found, rounds=rounds)
 
 
@@ -244,14 +217,11 @@ def accepting_end_components(
     -------
     AcceptingEndComponents
     """
-    P = sp.csr_matrix(P)
-    row_start = np.asarray(row_start, dtype=np.int64)
+    from ltlplan.mdp import _kernels
+
+    g = _Graph(P, row_start)
     priority = np.asarray(priority, dtype=np.int64)
     n = priority.shape[0]
-    num_rows = int(row_start[-1])
-    row_state = row_states(row_start)
-    entry_row = np.repeat(np.arange(num_rows), np.diff(P.indptr))
-    positive = P.data > 0
 
     level = np.full(n, -1, dtype=np.int64)
     component = np.full(n, -1, dtype=np.int64)
@@ -260,7 +230,7 @@ def accepting_end_components(
     offset = 0
     for k in np.unique(priority[priority % 2 == 0]):
         inside = (priority >= k) & (level < 0)
-        mecs = maximal_end_components(P, row_start, states=inside, required=inside & (priority == k))
+        mecs = _mecs(g, inside, None, inside & (priority == k))
         if mecs.count == 0:
             continue
         has_k = np.zeros(mecs.count, dtype=bool)
@@ -270,29 +240,14 @@ def accepting_end_components(
             continue
         # States already accepted for a smaller k are excluded above: a MEC of a smaller level contains
         # every end component of a larger level it meets, so no MEC found here is cut by that exclusion.
-        stays = mecs.stays & accepted[row_state]
-        used = positive & stays[entry_row]
-        src = row_state[entry_row[used]]
-        dst = P.indices[used]
-        reverse = sp.csr_matrix((np.ones(src.shape[0]), (dst, src)), shape=(n, n))
-        goals = np.flatnonzero(accepted & (priority == k))
-        dist = csgraph.dijkstra(reverse, directed=True, indices=goals, unweighted=True, min_only=True)
-        dist = np.where(np.isfinite(dist), dist, -1).astype(np.int64)
-        # A row is a good choice when it stays and, unless its state is a goal, has a successor one
-        # layer closer. Goals keep any staying row.
-        closer = used.copy()
-        closer[used] = dist[dst] == dist[src] - 1
-        good = stays & ((dist[row_state] == 0) | (np.bincount(entry_row[closer], minlength=num_rows) > 0))
-        # Any good row wins almost surely; among them take the least expected next layer (first on ties),
-        # so that the robot heads for the goals instead of dithering on a slow slip-driven descent.
-        score = np.where(good, P @ np.maximum(dist, 0).astype(float), np.inf)
-        best = np.minimum.reduceat(score, row_start[:-1])  # every state has a row (solvers' layout)
-        candidates = np.flatnonzero(good & (score == best[row_state]))
-        owner = row_state[candidates]
-        first = np.concatenate([[True], owner[1:] != owner[:-1]])  # rows are grouped by state, in order
-        chosen = np.full(n, -1, dtype=np.int64)
-        chosen[owner[first]] = candidates[first] - row_start[owner[first]]
-
+        # Layers: a backward search from the priority-k states over the staying rows; each state takes a
+        # staying row with a successor one layer closer (any staying row on the goals), the least expected
+        # next layer first, the first row on ties, so that the robot heads for the goals instead of
+        # dithering on a slow slip-driven descent.
+        stays = mecs.stays & accepted[g.row_state]
+        dist, chosen = _kernels.attractor_choice(g.P.indptr, g.P.indices, g.P.data, g.row_start, g.rev_ptr,
+                                                 g.rev_row, g.row_state, stays, accepted & (priority == k),
+                                                 accepted)
         level[accepted] = k
         component[accepted] = mecs.component[accepted] + offset
         choice[accepted] = chosen[accepted]

@@ -18,6 +18,7 @@ tolerances; the file exports live in :mod:`ltlplan.mdp.export`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import warnings
@@ -30,7 +31,7 @@ import scipy.sparse as sp
 import shapely
 
 from ltlplan.errors import AbstractionWarning, InputError
-from ltlplan.world.regions import RegionMap
+from ltlplan.world.regions import Region, RegionMap
 
 ACTIONS: tuple[str, ...] = ("right", "up", "left", "down")
 # (dx, dy) of each action, in the order of ACTIONS.
@@ -170,7 +171,14 @@ def _check_probabilities(p_intended: float, p_side: float) -> tuple[float, float
     return float(p_intended), float(p_side)
 
 
-def _check_cell(cell, bounds: np.ndarray, outcomes: int) -> tuple[tuple[int, int], tuple[float, float]]:
+def _check_cell(cell, bounds: np.ndarray, outcomes: int, resolution: float | None = None
+                ) -> tuple[tuple[int, int], tuple[float, float]]:
+    """Return (shape, cell size) of the grid; ``resolution``: the map's pixel size on a map scenario.
+
+    An extent that is a whole multiple of the size gives that many cells ([spec §5]). On a map, a size that
+    is a whole number of pixels but does not divide the extent gives ``ceil(extent / h)`` cells: the grid
+    overhangs D at the top/right by less than one cell (:func:`grid_mdp`, [spec §8]).
+    """
     if np.ndim(cell) == 0:
         sizes = [cell, cell]
     else:
@@ -192,11 +200,42 @@ def _check_cell(cell, bounds: np.ndarray, outcomes: int) -> tuple[tuple[int, int
     shape = []
     for axis, h, (lo, hi, extent) in zip("xy", hs, extents, strict=True):
         n = round(extent / h)
-        if n < 1 or abs(n * h - extent) > _REL_TOL * extent:
+        if n >= 1 and abs(n * h - extent) <= _REL_TOL * extent:
+            shape.append(int(n))
+            continue
+        if resolution is None:
             raise InputError(f"cell size {h!r} does not divide the extent {extent!r} of D along {axis} "
                              f"([{lo!r}, {hi!r}])", source="cell")
-        shape.append(int(n))
+        pixels, k = round(extent / resolution), round(h / resolution)
+        if k < 1 or abs(k * resolution - h) > _REL_TOL * h:
+            raise InputError(f"cell size {h!r} along {axis} is not a whole number of map pixels and does "
+                             f"not divide the extent {extent:g} of D: on this map ({pixels} pixels of "
+                             f"{resolution:g} along {axis}) use a multiple of {resolution:g} (such as "
+                             f"{resolution:g}, {2 * resolution:g}, {5 * resolution:g}) or a divisor of "
+                             f"{extent:g}", source="cell")
+        shape.append(-(-int(pixels) // int(k)))
     return (shape[0], shape[1]), (hs[0], hs[1])
+
+
+def _padding(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[float, float]
+             ) -> tuple[Region, ...]:
+    """The space a padded grid covers beyond D, as box regions labelled as the map's unknown space.
+
+    Empty when the grid is D itself, or when the map counts unknown space as free (then the padding is
+    free space, which no region describes).
+    """
+    raster = region_map.raster
+    if raster is None or raster.unknown == "free":
+        return ()
+    (lx, hx), (ly, hy) = (tuple(float(v) for v in row) for row in np.asarray(region_map.bounds, dtype=float))
+    top_x, top_y = lx + shape[0] * cell_size[0], ly + shape[1] * cell_size[1]
+    labels = frozenset({raster.obstacle_label})
+    pads = []
+    if top_x > hx * (1 + _REL_TOL) + _REL_TOL:
+        pads.append(Region.from_box("padding", labels, [[hx, top_x], [ly, max(top_y, hy)]]))
+    if top_y > hy * (1 + _REL_TOL) + _REL_TOL:
+        pads.append(Region.from_box("padding", labels, [[lx, hx], [hy, top_y]]))
+    return tuple(pads)
 
 
 def _outcomes(p_intended: float, p_side: float) -> int:
@@ -419,6 +458,8 @@ def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: f
         The environment; must be 2-D.
     cell
         Cell side ``h`` (square cells) or ``(hx, hy)``; must divide D's extent (relative tolerance 1e-9).
+        On a map scenario ([spec §8]) a whole number of map pixels also works: the grid then covers D
+        padded up to whole cells at the top/right, the padding labelled as the map's unknown space.
     p_intended, p_side
         Probability of the intended neighbour and of each ±45° neighbour; the rest stays in the cell.
     over_approximated
@@ -448,7 +489,7 @@ def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: f
     Examples
     --------
     >>> import numpy as np
-    >>> from ltlplan.world.regions import RegionMap
+    >>> from ltlplan.world.regions import Region, RegionMap
     >>> m = grid_mdp(RegionMap(bounds=np.array([[0., 1.], [0., 1.]]), initial=np.array([0.05, 0.05]),
     ...                        regions=()), cell=0.5)
     >>> m.shape, m.initial_cell, m.transitions.shape
@@ -461,11 +502,18 @@ def grid_mdp(region_map: RegionMap, cell=0.1, p_intended: float = 0.8, p_side: f
     if region_map.dim != 2:
         raise InputError(f"the grid MDP needs a 2-D scenario, this one has n = {region_map.dim}",
                          source=source)
+    if getattr(region_map, "initial_heading", None) is not None:
+        raise InputError("initial has a heading (3rd entry), which only car-like robots use; the grid MDP "
+                         "moves between cells: drop it", source=source)
     p_intended, p_side = _check_probabilities(p_intended, p_side)
     bounds = np.asarray(region_map.bounds, dtype=float)
-    shape, cell_size = _check_cell(cell, bounds, _outcomes(p_intended, p_side))
+    resolution = region_map.raster.grid.resolution if region_map.raster is not None else None
+    shape, cell_size = _check_cell(cell, bounds, _outcomes(p_intended, p_side), resolution)
     origin = (float(bounds[0, 0]), float(bounds[1, 0]))
-    label_sets, label_index, given = _label_cells(region_map, shape, cell_size, over_approximated)
+    padding = _padding(region_map, shape, cell_size)
+    labelled = dataclasses.replace(region_map, regions=region_map.regions + padding)
+    label_sets, label_index, given = _label_cells(labelled, shape, cell_size, over_approximated)
+    given = given[:len(region_map.regions)]
     t1 = time.perf_counter()
     P = grid_transitions(shape, p_intended, p_side)
     t2 = time.perf_counter()

@@ -39,7 +39,6 @@ from scipy.sparse import csgraph
 from ltlplan.mdp import reachability as solvers
 from ltlplan.mdp.end_components import AcceptingEndComponents, accepting_end_components
 from ltlplan.mdp.reachability import BYTES_PER_TRANSITION
-from ltlplan.ragged import ranges
 from ltlplan.sizing import check_memory
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -109,18 +108,6 @@ class ProductMDP:
         return int(self.index.shape[0])
 
 
-def _successor_graph(transitions: sp.csr_matrix, num_states: int, num_actions: int) -> sp.csr_matrix:
-    """(S, S) CSR pattern: s → s2 when some action of s reaches s2 with positive probability."""
-    coo = transitions.tocoo()
-    keep = coo.data > 0
-    graph = sp.csr_matrix(
-        (np.ones(int(keep.sum()), dtype=np.int8), (coo.row[keep] // num_actions, coo.col[keep])),
-        shape=(num_states, num_states),
-    )
-    graph.sum_duplicates()
-    return graph
-
-
 def product_arrays(
     transitions: sp.csr_matrix,
     label_index: np.ndarray,
@@ -188,44 +175,35 @@ def product_arrays(
     check_memory(f"a product of up to {num_cells} cells x {num_memory} automaton states",
                  float(num_cells) * num_memory * _SEARCH_BYTES, parameter="cell", advice=_ADVICE)
 
-    # Breadth-first search over (cell, memory) from every start pair at once, one layer per round: the
-    # automaton is deterministic, so a product successor is determined by the successor cell alone.
-    graph = _successor_graph(transitions, num_cells, num_actions)
+    # Breadth-first search over (cell, memory) from every start pair at once (compiled: the automaton is
+    # deterministic, so a product successor is determined by the successor cell alone).
+    from ltlplan.mdp import _kernels
+
     cells = np.arange(num_cells)
     start_memory = successors[label_index, initial_memory]
-    seen = np.zeros(num_cells * num_memory, dtype=bool)
-    stamp = np.zeros(num_cells * num_memory, dtype=np.int64)
-    frontier = cells * num_memory + start_memory  # one start pair per cell, all distinct
-    seen[frontier] = True
-    while frontier.size:
-        src_cell, src_memory = np.divmod(frontier, num_memory)
-        # ``owner`` indexes the frontier (it selects the source memory), so the plain ragged expansion.
-        owner, positions = ranges(graph.indptr[src_cell], np.diff(graph.indptr)[src_cell])
-        dst_cell = graph.indices[positions]
-        dst = dst_cell * num_memory + successors[label_index[dst_cell], src_memory[owner]]
-        dst = dst[~seen[dst]]
-        stamp[dst] = np.arange(dst.shape[0])  # one copy of each new pair: the last write wins
-        frontier = dst[stamp[dst] == np.arange(dst.shape[0])]
-        seen[frontier] = True
+    seen = _kernels.product_search(transitions.indptr, transitions.indices, num_actions, label_index,
+                                   successors, start_memory, num_memory)
 
     ids = np.flatnonzero(seen)
     cell, memory = np.divmod(ids, num_memory)
     n = ids.shape[0]
     # The reachable states are known now: the product's transitions are exactly those of their cells.
     cell_entries = transitions.indptr[(cells + 1) * num_actions] - transitions.indptr[cells * num_actions]
-    entries = float(cell_entries[cell].sum())
-    check_memory(f"a product of {n} states and {entries:.3g} transitions", entries * BYTES_PER_TRANSITION,
-                 parameter="cell", advice=_ADVICE)
+    entries = int(cell_entries[cell].sum())
+    check_memory(f"a product of {n} states and {float(entries):.3g} transitions",
+                 entries * BYTES_PER_TRANSITION, parameter="cell", advice=_ADVICE)
     flat_index = np.full(num_cells * num_memory, -1, dtype=np.int64)
     flat_index[ids] = np.arange(n)
-
-    rows = (cell[:, None] * num_actions + np.arange(num_actions)).ravel()
-    sub = transitions[rows]
-    row_owner = np.repeat(np.arange(n * num_actions), np.diff(sub.indptr)) // num_actions
-    dst_cell = sub.indices
-    columns = flat_index[dst_cell * num_memory + successors[label_index[dst_cell], memory[row_owner]]]
+    index_type = np.int32 if max(n * num_actions, entries) < 2**31 - 1 else np.int64
+    out_indptr = np.empty(n * num_actions + 1, dtype=index_type)
+    out_indices = np.empty(entries, dtype=index_type)
+    out_data = np.empty(entries)
+    _kernels.product_transitions(transitions.indptr, transitions.indices, transitions.data, num_actions,
+                                 label_index, successors, cell, memory, flat_index, num_memory, out_indptr,
+                                 out_indices, out_data)
     # Product states are ordered cell-major, so the new columns keep each row's column order.
-    product = sp.csr_matrix((sub.data, columns, sub.indptr), shape=(n * num_actions, n))
+    product = sp.csr_matrix((out_data, out_indices, out_indptr), shape=(n * num_actions, n))
+    product.has_sorted_indices = True
 
     index = flat_index.reshape(num_cells, num_memory).T.copy()
     return ProductMDP(

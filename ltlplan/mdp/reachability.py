@@ -35,10 +35,12 @@ Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long f
    it is never smaller than what the checks above established.
 
 The maximal end components of step 2 come from :mod:`ltlplan.mdp.end_components`, which argues the
-decomposition's correctness. This module stays one file of about 900 lines because its parts are one
-argument: the qualitative precomputation, the quotient, the solve and the two certificates share the
-private index structures (``_Structure``, ``_Sub``, ``_Quotient``) and are only sound together; splitting
-them would export those internals without making any part usable alone.
+decomposition's correctness. The graph loops of step 1 (the reverse graph, Prob0, Prob1E and the almost-sure
+policy inside Q^yes) are compiled with numba in :mod:`ltlplan.mdp._kernels`, which argues them; the numerical
+steps use scipy (sparse LU, sparse products). This module stays one file of about 750 lines because its parts
+are one argument: the qualitative precomputation, the quotient, the solve and the two certificates share the
+private index structures (``_Structure``, ``_Sub``, ``_Quotient``) and are only sound together; splitting them
+would export those internals without making any part usable alone.
 """
 
 from __future__ import annotations
@@ -52,8 +54,8 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as sla
 
 from ltlplan.errors import InputError
-from ltlplan.mdp.end_components import maximal_end_components, row_states
-from ltlplan.ragged import csr_row_entries, ranges
+from ltlplan.mdp.end_components import maximal_end_components
+from ltlplan.ragged import ranges
 
 _MARGIN = 1e-13        # slack demanded of every checked inequality: far above the rounding of a short sum
 _IMPROVE_TOL = 1e-13   # policy iteration switches a choice only for a gain above this
@@ -85,8 +87,8 @@ class ReachabilityResult:
     iterations
         Number of policy-iteration steps (``"vi"``) or Bellman sweeps (``"interval"``) made.
     seconds
-        Wall-clock seconds per stage (``"structure"``, ``"prob0"``, ``"prob1"``, ``"prob1_policy"`` (the
-        almost-sure choices inside Q^yes), ``"mec"``, ``"solve"``, ``"certify"``, ``"total"``).
+        Wall-clock seconds per stage (``"structure"``, ``"prob0"``, ``"prob1"`` (with the almost-sure
+        choices inside Q^yes), ``"mec"``, ``"solve"``, ``"certify"``, ``"total"``).
     method
         ``"vi"``, ``"lp"`` or ``"interval"``.
     policy_lower
@@ -135,165 +137,32 @@ class ReachabilityResult:
 
 
 class _Structure:
-    """Index arrays of one MDP, computed once and shared by Prob0, Prob1 and policy extraction."""
+    """One MDP's index arrays, computed once and shared by Prob0, Prob1 and the sub-MDP: the owner of every
+    row and the reverse graph (for each state, the rows with an entry into it, and whether that entry is a
+    likely outcome: 5 bytes per transition)."""
 
     def __init__(self, P: sp.csr_matrix, row_start: np.ndarray) -> None:
+        from ltlplan.mdp import _kernels
+
         self.P = P
         self.row_start = row_start
         self.S = row_start.size - 1
         self.R = P.shape[0]
         self.nnz = P.nnz
-        self.row_state = row_states(row_start)
-        # CSC view with the CSR entry number of every entry, to delete the entries of rows in place.
-        ids = sp.csr_matrix((np.arange(self.nnz, dtype=np.int64), P.indices, P.indptr), shape=P.shape).tocsc()
-        self.csc_indptr = ids.indptr.astype(np.int64)
-        self.csc_rows = ids.indices.astype(np.int64)     # row of each CSC entry
-        self.csr_to_csc = np.empty(self.nnz, dtype=np.int64)
-        self.csr_to_csc[ids.data] = np.arange(self.nnz)
-        self.csc_to_csr = ids.data
-        self.rev_state = self.row_state[self.csc_rows]   # state owning each CSC entry
-        # Edge weights of every search graph (csgraph wants some): one array, sliced, instead of a fresh
-        # 100 MB of ones per graph on the 1000 x 1000 benchmark.
-        self.ones = np.ones(self.nnz + self.S)
-
-    def entries_of_rows(self, rows: np.ndarray) -> np.ndarray:
-        """CSR entry numbers of the given rows."""
-        return csr_row_entries(self.P, rows)[1]
+        index = np.int32 if max(self.R, self.S) < 2**31 - 1 else np.int64
+        self.row_state = np.empty(self.R, dtype=index)
+        _kernels.row_states(row_start, self.row_state)
+        self.rev_row = np.empty(self.nnz, dtype=index)
+        self.rev_likely = np.empty(self.nnz, dtype=bool)
+        self.rev_ptr = _kernels.reverse_rows(P.indptr, P.indices, P.data, self.S, self.rev_row,
+                                             self.rev_likely)
 
     def rows_of_states(self, states: np.ndarray) -> np.ndarray:
         return ranges(self.row_start[states], np.diff(self.row_start)[states])[1]
 
-    def rows_into(self, states: np.ndarray) -> np.ndarray:
-        """Rows with positive probability of moving to one of ``states`` (each once, sorted)."""
-        rows = self.csc_rows[ranges(self.csc_indptr[states], np.diff(self.csc_indptr)[states])[1]]
-        if rows.size * 64 > self.R:
-            # A bitmap beats sorting once the rows are a sizeable part of all rows.
-            mark = np.zeros(self.R, dtype=bool)
-            mark[rows] = True
-            return np.flatnonzero(mark)
-        return np.unique(rows)
-
-
-class _ReverseGraph:
-    """Backward search graph ``t -> s`` (s has a live choice into t), with deletable choices.
-
-    Node ``S`` is a root pointing to the seeds; node ``S + 1`` is a dead end that deleted entries point to,
-    so deleting a choice rewrites a few indices instead of rebuilding the 12 M-entry graph.
-    """
-
-    def __init__(self, st: _Structure, seeds: np.ndarray) -> None:
-        self.st = st
-        S = st.S
-        self.dead = S + 1
-        seed_idx = np.flatnonzero(seeds)
-        self.indices = np.concatenate([st.rev_state, seed_idx]).astype(np.int32)
-        n_entries = self.indices.size
-        self.indptr = np.concatenate([st.csc_indptr, [n_entries, n_entries]]).astype(np.int32)
-        self.data = st.ones[:n_entries]
-        self.alive_rows = np.ones(st.R, dtype=bool)
-
-    def delete_rows(self, rows: np.ndarray) -> None:
-        rows = rows[self.alive_rows[rows]]
-        if rows.size * 16 > self.st.R:
-            # Many rows at once: one pass over all entries beats gathering each row's entries.
-            self.alive_rows[rows] = False
-            dead = ~self.alive_rows[self.st.csc_rows]
-            self.indices[: dead.size][dead] = self.dead
-        elif rows.size:
-            self.alive_rows[rows] = False
-            self.indices[self.st.csr_to_csc[self.st.entries_of_rows(rows)]] = self.dead
-
-    def search(self, indices: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Return (reached (S,) bool, successor toward the seeds (S,) int; root for seeds, -1 unreached)."""
-        S = self.st.S
-        indices = self.indices if indices is None else indices
-        G = sp.csr_matrix((self.data, indices, self.indptr), shape=(S + 2, S + 2))
-        order, pred = csgraph.breadth_first_order(G, S, directed=True, return_predecessors=True)
-        reached = np.zeros(S + 2, dtype=bool)
-        reached[order] = True
-        succ = np.where(reached[:S], pred[:S], -1)
-        self.last_order, self.last_pred = order, pred
-        return reached[:S], succ
-
-
-def _bfs_depth(order: np.ndarray, pred: np.ndarray, n: int) -> np.ndarray:
-    """Depth of the nodes ``0 .. n-1`` in a breadth-first search from ``order[0]``, -1 where not reached.
-
-    In breadth-first order the parents' positions never decrease, so each layer ends where the parents
-    leave the previous layer: one binary search per layer instead of a walk per node.
-    """
-    depth = np.full(n, -1, dtype=np.int64)
-    if order.size and order[0] < n:
-        depth[order[0]] = 0
-    if order.size <= 1:
-        return depth
-    position = np.empty(pred.size, dtype=np.int64)
-    position[order] = np.arange(order.size)
-    parent_pos = position[pred[order[1:]]]      # nondecreasing; node order[k + 1] has parent parent_pos[k]
-    sizes = []
-    stop = 1                                    # the current layer ends at position stop
-    while stop < order.size:
-        end = int(np.searchsorted(parent_pos, stop, side="left")) + 1
-        sizes.append(end - stop)
-        stop = end
-    layers = np.repeat(np.arange(1, len(sizes) + 1), sizes)
-    nodes = order[1:]
-    keep = nodes < n
-    depth[nodes[keep]] = layers[keep]
-    return depth
-
-
-def _attractor_rank(st: _Structure, graph: _ReverseGraph) -> np.ndarray:
-    """Rank the states reached by the last search so that every one has a live row moving to a strictly
-    lower rank with positive probability, preferring likely moves.
-
-    First a search over the likely outcomes only (probability >= 1/2: on a grid the intended neighbour),
-    then one over all live outcomes seeded with what the first reached; ranks of the second come after all
-    ranks of the first. Plain breadth-first layers would rank a state by a 0.1 sideways slip as readily as
-    by a 0.8 intended move, and the runs of such a policy dawdle.
-    """
-    S = st.S
-    likely = (st.P.data >= 0.5)[st.csc_to_csr]   # gather bytes, not floats: same mask, less traffic
-    strong = graph.indices.copy()
-    strong[: likely.size][~likely] = graph.dead
-    reached1, _ = graph.search(strong)
-    depth1 = _bfs_depth(graph.last_order, graph.last_pred, S)
-    top = int(depth1.max(initial=0))
-    seeds = np.flatnonzero(reached1)
-    n_entries = st.nnz
-    indices = np.concatenate([graph.indices[:n_entries], seeds.astype(np.int32)])
-    indptr = np.concatenate([graph.indptr[:-2], [n_entries + seeds.size] * 2]).astype(np.int32)
-    # int32 indices and indptr, as csgraph wants them: int64 ones would be converted back (two copies).
-    G = sp.csr_matrix((st.ones[: indices.size], indices, indptr), shape=(S + 2, S + 2))
-    order, pred = csgraph.breadth_first_order(G, S, directed=True, return_predecessors=True)
-    depth2 = _bfs_depth(order, pred, S)
-    return np.where(reached1, depth1, np.where(depth2 >= 0, top + depth2, -1))
-
-
-def _progress_rows(st: _Structure, alive_rows: np.ndarray, states: np.ndarray,
-                   layer: np.ndarray) -> np.ndarray:
-    """For each state, the live row with the largest probability of moving to a strictly lower layer."""
-    layer = layer.astype(np.int32)
-    own = np.repeat(layer[st.row_state], np.diff(st.P.indptr))
-    gain = np.where(layer[st.P.indices] < own, st.P.data, 0.0)
-    score = _row_sums(st.P, gain)
-    score[~alive_rows] = -1.0
-    best, row = _group_argmax(score, st.row_start)
-    return np.where(best[states] > 0, row[states], -1)
-
 
 # ----------------------------------------------------------------------------------------------------------
 # Qualitative precomputation
-
-
-def _row_sums(P: sp.csr_matrix, values: np.ndarray) -> np.ndarray:
-    """Per row of ``P``, the sum of ``values`` over its entries (CSR order).
-
-    A sparse product with ones: scipy's loop adds each row's entries in order, starting from 0, at a
-    quarter of the time of ``np.add.reduceat`` on the 1000 x 1000 benchmark; on rows of fewer than nine
-    entries (every grid and product row) the two sums are bit-identical.
-    """
-    return sp.csr_matrix((values, P.indices, P.indptr), shape=P.shape) @ np.ones(P.shape[1])
 
 
 def _prepare(P, row_start, target, avoid):
@@ -307,17 +176,20 @@ def _prepare(P, row_start, target, avoid):
                          source="mdp")
     if P.shape[1] != S:
         raise InputError(f"P has {P.shape[1]} columns for {S} states", source="mdp")
-    if P.nnz and (P.data.min() < 0 or not np.isfinite(P.data).all()):
+    from ltlplan.mdp import _kernels
+
+    # One compiled pass over the entries: a few scalars instead of four temporaries of the matrix's size.
+    bad, zero, empty, worst, worst_sum = _kernels.check_rows(P.indptr, P.data)
+    if bad:
         raise InputError("P has negative or non-finite probabilities", source="mdp")
-    if np.any(P.data == 0):
+    if zero:
         P = P.copy()
         P.eliminate_zeros()
-    if np.any(np.diff(P.indptr) == 0):
-        raise InputError(f"row {int(np.argmin(np.diff(P.indptr)))} of P has no successor", source="mdp")
-    row_sums = _row_sums(P, P.data)
-    if row_sums.size and np.max(np.abs(row_sums - 1.0)) > 1e-9:
-        bad = int(np.argmax(np.abs(row_sums - 1.0)))
-        raise InputError(f"row {bad} of P sums to {row_sums[bad]!r}, not 1", source="mdp")
+        bad, zero, empty, worst, worst_sum = _kernels.check_rows(P.indptr, P.data)
+    if empty >= 0:
+        raise InputError(f"row {empty} of P has no successor", source="mdp")
+    if worst >= 0 and abs(worst_sum - 1.0) > 1e-9:
+        raise InputError(f"row {worst} of P sums to {worst_sum!r}, not 1", source="mdp")
     if not P.has_sorted_indices:
         P = P.copy()
         P.sort_indices()
@@ -328,65 +200,21 @@ def _prepare(P, row_start, target, avoid):
     return P, row_start, target, avoid & ~target
 
 
-def _prob0(st: _Structure, target: np.ndarray, avoid: np.ndarray,
-           graph: _ReverseGraph | None = None) -> np.ndarray:
-    """Q^no: one backward search from the targets. Given ``graph``, the search runs on it and leaves it
-    ready for :func:`_prob1` (the same reverse graph serves both: one graph for the precomputation)."""
-    graph = _ReverseGraph(st, target) if graph is None else graph
-    graph.delete_rows(st.rows_of_states(np.flatnonzero(avoid | target)))
-    reached, _ = graph.search()
-    return ~reached
+def _prob0(st: _Structure, target: np.ndarray, avoid: np.ndarray) -> np.ndarray:
+    """Q^no: one backward search from the targets, never through avoid states (:mod:`._kernels`)."""
+    from ltlplan.mdp import _kernels
+
+    return _kernels.prob0(st.rev_ptr, st.rev_row, st.row_state, target, avoid)
 
 
-def _prob1(st: _Structure, target: np.ndarray, avoid: np.ndarray, prob0: np.ndarray,
-           graph: _ReverseGraph | None = None):
-    """Prob1E nested fixpoint; returns (prob1 mask, chosen row per state (-1 none), outer iterations,
-    seconds spent choosing the rows).
+def _prob1(st: _Structure, target: np.ndarray, prob0: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Prob1E nested fixpoint with its almost-sure policy (:mod:`._kernels` argues both); returns (prob1
+    mask, chosen global row per state (-1: none), outer rounds)."""
+    from ltlplan.mdp import _kernels
 
-    ``graph`` may be the one :func:`_prob0` searched (rows of target and avoid states deleted): deleting
-    a row twice is a no-op, so the graph below is the same either way, and so are the results."""
-    graph = _ReverseGraph(st, target) if graph is None else graph
-    graph.delete_rows(st.rows_of_states(np.flatnonzero(avoid | target | prob0)))
-    X = ~prob0
-    open_rows = np.bincount(st.row_state[graph.alive_rows], minlength=st.S)
-    removed = np.flatnonzero(prob0)
-    outer = 0
-    while True:
-        outer += 1
-        # Choices that may leave X are no longer allowed (post(s, a) ⊆ X); a state left without choices
-        # leaves X too. This cascade costs only what changes, and spares most of the full searches below.
-        while removed.size:
-            rows = st.rows_into(removed)
-            rows = rows[graph.alive_rows[rows]]
-            graph.delete_rows(rows)
-            owners = st.row_state[rows]
-            if owners.size * 8 < st.S:
-                np.subtract.at(open_rows, owners, 1)   # long cascades: pay per change, not per state
-            else:
-                open_rows -= np.bincount(owners, minlength=st.S)
-            removed = np.unique(owners[X[owners] & ~target[owners] & (open_rows[owners] == 0)])
-            X[removed] = False
-        reached, succ = graph.search()
-        removed = np.flatnonzero(X & ~reached)
-        if removed.size == 0:
-            break
-        rows = st.rows_of_states(removed)
-        rows = rows[graph.alive_rows[rows]]
-        graph.delete_rows(rows)
-        open_rows[removed] = 0
-        X &= reached
-    # The last search's layers (distance to the target over the rows that stay in X) are an attractor
-    # ranking: each state takes the live row (so it stays in X) with the most probability of moving to a
-    # strictly lower layer; that probability is positive (the search found such a row), so the induced
-    # chain reaches the target almost surely, and preferring more of it makes the runs short.
-    t0 = time.perf_counter()
-    inner = np.flatnonzero(X & ~target)
-    layer = _attractor_rank(st, graph)
-    rows = np.full(st.S, -1, dtype=np.int64)
-    rows[inner] = _progress_rows(st, graph.alive_rows, inner, layer)
-    if (rows[inner] < 0).any():  # pragma: no cover - the search guarantees a progressing row
-        raise RuntimeError("a Q^yes state without a progressing choice")
-    return X, rows, outer, time.perf_counter() - t0
+    P = st.P
+    return _kernels.prob1(P.indptr, P.indices, P.data, st.row_start, st.rev_ptr, st.rev_row, st.rev_likely,
+                          st.row_state, target, prob0)
 
 
 def max_reach_prob0(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray,
@@ -433,8 +261,7 @@ def max_reach_prob1(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray,
     """
     P, row_start, target, avoid = _prepare(P, row_start, target, avoid)
     st = _Structure(P, row_start)
-    graph = _ReverseGraph(st, target)
-    return _prob1(st, target, avoid, _prob0(st, target, avoid, graph), graph)[0]
+    return _prob1(st, target, _prob0(st, target, avoid))[0]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -855,14 +682,14 @@ def max_reachability(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray
     st = _Structure(P, row_start)
     t1 = time.perf_counter()
     seconds["structure"] = t1 - t0
-    graph = _ReverseGraph(st, target)
-    prob0 = _prob0(st, target, avoid, graph)
+    prob0 = _prob0(st, target, avoid)
     t2 = time.perf_counter()
     seconds["prob0"] = t2 - t1
-    prob1, prob1_rows, _, policy_seconds = _prob1(st, target, avoid, prob0, graph)
+    # Q^yes and its almost-sure choices come from one compiled pass (the policy's two ranking searches
+    # are part of it, so "prob1_policy" is no longer timed apart).
+    prob1, prob1_rows, _ = _prob1(st, target, prob0)
     t3 = time.perf_counter()
-    seconds["prob1"] = t3 - t2 - policy_seconds
-    seconds["prob1_policy"] = policy_seconds
+    seconds["prob1"] = t3 - t2
     lower = prob1.astype(float)
     upper = prob1.astype(float)
     chosen = prob1_rows.copy()

@@ -180,6 +180,28 @@ def check_turning_radius(value: object) -> float:
     return float(value)
 
 
+def refuse_heading(region_map: RegionMap) -> None:
+    """Raise InputError when the scenario gives x0 a heading: only car-like robots use one ([spec §9]).
+
+    The scenario loader keeps a third ``initial`` entry as ``RegionMap.initial_heading``; a point robot
+    would silently drop it, so the point model refuses it where the robot is resolved against the map.
+
+    Examples
+    --------
+    >>> from ltlplan.world.scenario import load_scenario
+    >>> m = load_scenario({"bounds": [[0, 1], [0, 1]], "initial": [0.5, 0.5, 0.5], "regions": []})
+    >>> refuse_heading(m)
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: robot: initial has a heading (3rd entry)... which only car-like robots use; ...
+    """
+    heading = getattr(region_map, "initial_heading", None)
+    if heading is not None or np.asarray(region_map.initial).size > region_map.dim:
+        where = f" (in {region_map.source})" if region_map.source else ""
+        raise InputError(f"initial has a heading (3rd entry){where}, which only car-like robots use; "
+                         "give robot='dubins' or 'reeds-shepp', or drop it", source="robot")
+
+
 def motion_model(robot: str | MotionModel | None = "point",
                  turning_radius: float | None = None) -> MotionModel:
     """Return the motion model named ``robot`` (``"point"``, ``"dubins"``, ``"reeds-shepp"``), or ``robot``.

@@ -99,6 +99,8 @@ class CarLikeRobot(MotionModel):
             hi = lo + _EDGE_CHUNK
             paths = self.paths(starts[lo:hi], ends[lo:hi])
             ok = (paths.length <= radius) & (paths.length > 0)
+            if paths.unresolved is not None:  # a tie OMPL's curve did not settle: reject ([spec §2, §9])
+                ok &= ~paths.unresolved
             rows = np.flatnonzero(ok)
             if rows.size:
                 sub = CurvePaths(starts=paths.starts[rows], turns=paths.turns[rows],

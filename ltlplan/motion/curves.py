@@ -3,7 +3,10 @@
 :class:`CurvePaths` holds a batch of car-like paths (Dubins or Reeds–Shepp): per path a start pose and up
 to five pieces, each a left arc, a right arc or a straight segment with a signed length (negative:
 reverse). It evaluates poses along the paths and samples dense polylines, with the same arithmetic as
-OMPL's ``interpolate`` (accumulate the pieces in the frame scaled by 1/ρ, then scale and translate).
+OMPL's ``interpolate`` (accumulate the pieces in the frame scaled by 1/ρ, then scale and translate); a
+polyline holds every junction of two pieces (cusps included) as a vertex, so it never cuts a corner of
+the path short. Where two shortest words tie, :func:`follow_ompl_on_ties` keeps the one whose curve is
+OMPL's (the reference for the curve, [spec §9]), asking OMPL only for those pairs.
 
 The edge rule along a curve
 ---------------------------
@@ -31,6 +34,9 @@ of two pieces (or p, q) within tol of a boundary edge, or an arc is tangent to a
 every crossing is transversal and separated from the next by much more than the rounding error, so the
 midpoints classify correctly; tests/test_motion_curves.py checks the rule against dense sampling.
 
+The module runs a little over 500 lines because the paths, the tie rule and the edge rule share one
+piece arithmetic (``_advance`` and the junctions); splitting them would expose or duplicate it.
+
 This module uses only RegionMap's public geometry (its regions' shapely polygons, ``region_index``,
 ``contains`` and ``bounds``).
 """
@@ -43,6 +49,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
+from ltlplan.ragged import ranges
 from ltlplan.world.regions import RegionMap
 
 LEFT, STRAIGHT, RIGHT = 1, 0, -1
@@ -89,6 +96,9 @@ class CurvePaths:
     rho: float
     word: np.ndarray
     words: tuple[str, ...] = ()
+    unresolved: np.ndarray | None = None
+    """(E,) bool or None: paths tied with another shortest path whose curve OMPL's could not be told from
+    (:func:`follow_ompl_on_ties`); the car-like models reject them as edges."""
 
     @property
     def num_paths(self) -> int:
@@ -139,23 +149,152 @@ class CurvePaths:
     def sample(self, spacing: float, ends: np.ndarray | None = None) -> list[np.ndarray]:
         """Return each path as a polyline of poses at arc-length spacing ≤ ``spacing``.
 
-        The first row is exactly the start pose and, when ``ends`` (E, 3) is given, the last row is
-        exactly that end pose (the path's own end agrees with it up to rounding).
+        Every junction of two pieces (a cusp, an arc meeting a segment) is a vertex of the polyline, taken
+        exactly from :attr:`junctions`, so the polyline never cuts a cusp short; each piece is divided
+        evenly in between. The first row is exactly the start pose and, when ``ends`` (E, 3) is given,
+        the last row is exactly that end pose (the path's own end agrees with it up to rounding).
+
+        Examples
+        --------
+        >>> from ltlplan.motion.reeds_shepp import reeds_shepp_paths
+        >>> path = reeds_shepp_paths(np.array([[0.0, 0.0, 0.0]]), np.array([[0.0, 0.3, 0.0]]), 0.2)
+        >>> path.words[int(path.word[0])], bool(path.reverses[0])
+        ('RLRLS', True)
+        >>> line = path.sample(0.01)[0]
+        >>> [bool((line[:, :2] == j).all(axis=1).any()) for j in path.junctions[0, 1:-1, :2]]
+        [True, True, True, True]
         """
-        counts = np.maximum(1, np.ceil(self.length / spacing - 1e-12).astype(np.intp))
-        rows = np.repeat(np.arange(self.num_paths), counts + 1)
-        offsets = np.concatenate([[0], np.cumsum(counts + 1)])
-        within = np.arange(len(rows)) - offsets[rows]
-        s = self.length[rows] * within / counts[rows]
-        poses = self.evaluate(rows, s)
-        out = np.split(poses, offsets[1:-1])
+        E, K = self.lengths.shape
+        absl = np.abs(self.lengths) * self.rho
+        counts = np.where(absl > 0, np.maximum(1, np.ceil(absl / spacing - 1e-12)), 0).astype(np.intp)
+        counts[counts.sum(axis=1) == 0, 0] = 1  # a path of length 0: its start and its end
+        offset = np.cumsum(absl, axis=1) - absl
+        # Rows of the output: per path its start, then piece k's points j = 1 .. counts[e, k].
+        piece, j = ranges(np.ones(E * K, dtype=np.intp), counts.ravel())
+        pe, pk = np.divmod(piece, K)
+        c = counts[pe, pk]
+        s = offset[pe, pk] + absl[pe, pk] * j / c
+        poses = self.evaluate(pe, s)
+        at_junction = j == c
+        junction = self.junctions[pe[at_junction], pk[at_junction] + 1]
+        poses[at_junction] = np.column_stack([junction[:, :2], wrap_angle(junction[:, 2])])
+        per_path = counts.sum(axis=1)
+        out = np.split(poses, np.cumsum(per_path)[:-1])
+        lines = []
         for e, line in enumerate(out):
-            line[0] = self.starts[e]
-            line[0, 2] = wrap_angle(line[0, 2])
+            first = self.starts[e].copy()
+            first[2] = wrap_angle(first[2])
+            line = np.vstack([first, line])
             if ends is not None:
                 line[-1] = ends[e]
                 line[-1, 2] = wrap_angle(line[-1, 2])
-        return out
+            lines.append(line)
+        return lines
+
+
+TIE_TOLERANCE = 1e-9
+"""Two shortest-path candidates whose lengths (in units of ρ) differ by at most this · max(1, length) tie."""
+_TIE_FRACTIONS = np.arange(1, 8) / 8.0
+
+
+def near_ties(totals: np.ndarray, choice: np.ndarray) -> np.ndarray:
+    """(C, E) mask of the candidates other than ``choice`` within :data:`TIE_TOLERANCE` of its length.
+
+    ``totals`` (C, E) holds each candidate's length (inf where it is not valid), ``choice`` (E,) the
+    candidate kept per path.
+
+    Examples
+    --------
+    >>> near_ties(np.array([[1.0, 2.0], [1.0 + 1e-12, 1.5], [np.inf, np.inf]]), np.array([0, 1])).tolist()
+    [[False, False], [True, False], [False, False]]
+    """
+    cols = np.arange(totals.shape[1])
+    best = totals[choice, cols]
+    near = np.isfinite(totals) & (totals <= best + TIE_TOLERANCE * np.maximum(1.0, best))
+    near[choice, cols] = False
+    return near
+
+
+def _positions(starts: np.ndarray, turns: np.ndarray, lengths: np.ndarray, rho: float) -> np.ndarray:
+    """(N, F, 2) positions at the fractions :data:`_TIE_FRACTIONS` of N paths' lengths."""
+    paths = CurvePaths(starts=starts, turns=turns, lengths=lengths, rho=rho,
+                       word=np.zeros(len(starts), dtype=np.intp))
+    F = len(_TIE_FRACTIONS)
+    rows = np.repeat(np.arange(len(starts)), F)
+    s = np.tile(_TIE_FRACTIONS, len(starts)) * paths.length[rows]
+    return paths.evaluate(rows, s)[:, :2].reshape(len(starts), F, 2)
+
+
+def follow_ompl_on_ties(kind: str, starts: np.ndarray, ends: np.ndarray, rho: float, turns: np.ndarray,
+                        lengths: np.ndarray, near: np.ndarray,
+                        choice: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where shortest paths tie, keep the one OMPL's ``interpolate`` follows ([spec §9]).
+
+    OMPL holds the poses and is the reference for distance *and* interpolation. Its choice between two
+    paths of equal length depends on the last bits of its own floating-point evaluation (the order of its
+    formulas, strict ``<`` on sums such as |t| + |u| + |v|, libm's sin and cos), which numpy's vectorized
+    arithmetic does not reproduce bit for bit. So wherever another candidate comes within
+    :data:`TIE_TOLERANCE` of the kept one (``near``) *and* traces a different curve (positions at seven
+    fractions of the length more than 1e-9 · max(1, ρ) apart), this asks OMPL for its poses at those
+    fractions and keeps the candidate that matches them. A path whose tie OMPL's curve does not settle
+    (no candidate within 1e-9 · scale of it) is marked unresolved, and the models reject it as an edge:
+    the roadmap stays an under-approximation ([spec §2, §9]). Ties are rare (symmetric configurations),
+    so the calls to OMPL stay few.
+
+    Parameters
+    ----------
+    kind
+        ``"dubins"`` or ``"reeds_shepp"`` (OMPL's state space).
+    starts, ends
+        (R, 3) poses of the paths with a near tie.
+    rho
+        Turning radius.
+    turns, lengths
+        (C, R, K) every candidate's pieces for these paths.
+    near
+        (C, R) the candidates tied with the kept one (:func:`near_ties`).
+    choice
+        (R,) the candidate kept so far.
+
+    Returns
+    -------
+    tuple
+        The candidate to keep (R,) and the unresolved mask (R,).
+    """
+    choice = np.array(choice, dtype=np.intp)
+    unresolved = np.zeros(len(choice), dtype=bool)
+    cand, row = np.nonzero(near)
+    if not cand.size:
+        return choice, unresolved
+    mine = _positions(starts[row], turns[choice[row], row], lengths[choice[row], row], rho)
+    other = _positions(starts[row], turns[cand, row], lengths[cand, row], rho)
+    differs = np.abs(mine - other).max(axis=(1, 2)) > TIE_TOLERANCE * max(1.0, rho)
+    if not differs.any():
+        return choice, unresolved
+    from ltlplan.roadmap.prm import ompl_interpolate  # OMPL is imported only there, and only when needed
+
+    amb = np.unique(row[differs])
+    theirs = np.stack([ompl_interpolate(kind, rho, starts[r], ends[r], _TIE_FRACTIONS)[:, :2]
+                       for r in amb.tolist()])
+    slot = np.full(len(choice), -1)
+    slot[amb] = np.arange(amb.size)
+    tol = TIE_TOLERANCE * np.maximum(max(1.0, rho), np.abs(starts[amb, :2]).max(axis=1))
+    kept = _positions(starts[amb], turns[choice[amb], amb], lengths[choice[amb], amb], rho)
+    kept_err = np.abs(kept - theirs).max(axis=(1, 2))
+    on = slot[row] >= 0
+    group = slot[row[on]]
+    err = np.abs(other[on] - theirs[group]).max(axis=(1, 2))
+    # Per ambiguous path, its closest candidate (the first in OMPL's order among equals).
+    order = np.lexsort((err, group))
+    first = np.concatenate([[True], group[order][1:] != group[order][:-1]])
+    best_err = np.full(amb.size, np.inf)
+    best = np.zeros(amb.size, dtype=np.intp)
+    best_err[group[order][first]] = err[order][first]
+    best[group[order][first]] = cand[on][order][first]
+    switch = (kept_err > tol) & (best_err < kept_err)  # the kept one's curve is OMPL's: keep it
+    choice[amb[switch]] = best[switch]
+    unresolved[amb] = np.minimum(kept_err, best_err) > tol
+    return choice, unresolved
 
 
 def _advance(x, y, th, turn, v):

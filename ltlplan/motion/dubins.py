@@ -10,14 +10,16 @@ the start→end direction is the x-axis: d = |q − p|/ρ, α = θ₁ − atan2(
 
 When p and q (nearly) coincide with (nearly) equal headings (d < 1e-6 and |α − β| < 1e-6) OMPL returns
 the straight word LSL with lengths (0, d, 0); so do we. The result equals OMPL's ``distance`` (with
-``isSymmetric=False``) to 1e-9 (tests/test_motion.py checks 10,000 random pairs).
+``isSymmetric=False``) to 1e-9 (tests/test_motion.py checks 10,000 random pairs). Where two words tie
+in length (symmetric configurations) the curve is the one OMPL's ``interpolate`` follows
+(:func:`~ltlplan.motion.curves.follow_ompl_on_ties`): OMPL is the reference for the curve too ([spec §9]).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ltlplan.motion.curves import LEFT, RIGHT, STRAIGHT, CurvePaths
+from ltlplan.motion.curves import LEFT, RIGHT, STRAIGHT, CurvePaths, follow_ompl_on_ties, near_ties
 
 WORDS: tuple[str, ...] = ("LSL", "RSR", "RSL", "LSR", "RLR", "LRL")
 """The six Dubins words, in OMPL's order (``dubinsPathType``)."""
@@ -118,10 +120,18 @@ def dubins_paths(starts: np.ndarray, ends: np.ndarray, rho: float) -> CurvePaths
     total = np.where(ok, seg.sum(axis=2), np.inf)
     # OMPL keeps the first word of least length (strict "<"): argmin does the same.
     word = np.argmin(total, axis=0)
-    rows = np.arange(len(d))
-    lengths = seg[word, rows]
     degenerate = (d < _EPS) & (np.abs(alpha - beta) < _EPS)
     word = np.where(degenerate, 0, word)
-    lengths[degenerate] = np.stack([np.zeros_like(d), d, np.zeros_like(d)], axis=1)[degenerate]
+    seg[0, degenerate] = np.stack([np.zeros_like(d), d, np.zeros_like(d)], axis=1)[degenerate]
+    # Equal lengths: keep the word OMPL's interpolate follows (OMPL's rule for the degenerate case is fixed).
+    near = near_ties(total, word)
+    near[:, degenerate] = False
+    unresolved = np.zeros(len(d), dtype=bool)
+    tied = np.flatnonzero(near.any(axis=0))
+    if tied.size:
+        turns = np.broadcast_to(_TURNS[:, None, :], (6, tied.size, 3))
+        word[tied], unresolved[tied] = follow_ompl_on_ties("dubins", P[tied], Q[tied], float(rho), turns,
+                                                           seg[:, tied], near[:, tied], word[tied])
+    lengths = seg[word, np.arange(len(d))]
     return CurvePaths(starts=P, turns=_TURNS[word], lengths=lengths, rho=float(rho), word=word,
-                      words=WORDS)
+                      words=WORDS, unresolved=unresolved)

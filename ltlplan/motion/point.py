@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltlplan.motion.base import MotionModel, SpaceSpec
+from ltlplan.motion.base import MotionModel, SpaceSpec, refuse_heading
 from ltlplan.world.regions import RegionMap
 
 
@@ -31,6 +31,7 @@ class PointRobot(MotionModel):
     directed = False
 
     def space(self, region_map: RegionMap) -> SpaceSpec:
+        refuse_heading(region_map)  # a heading is for car-like robots only ([spec §9])
         return SpaceSpec("real_vector", np.asarray(region_map.bounds, dtype=float))
 
     def initial_state(self, region_map: RegionMap) -> np.ndarray:

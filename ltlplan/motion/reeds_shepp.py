@@ -11,17 +11,24 @@ evaluate every formula under every symmetry OMPL evaluates (44 evaluations per p
 numpy over the whole batch, and keep the
 least total length, which is OMPL's ``distance`` to 1e-9 (tests/test_motion.py checks 10,000 random pairs).
 
+Ties. Two words are often equally short (a C|C|C word and its time-flipped or backwards variant, and
+symmetric configurations), and OMPL's pick among them hangs on the last bits of its own arithmetic,
+which vectorized numpy does not reproduce. The curve we check and export must be OMPL's ([spec §9]), so
+every candidate's length is kept and, where another comes within
+:data:`~ltlplan.motion.curves.TIE_TOLERANCE` of the kept one with a different curve,
+:func:`~ltlplan.motion.curves.follow_ompl_on_ties` keeps the one OMPL's ``interpolate`` follows.
+
 Coordinates: the end pose in the start's frame, scaled by 1/ρ (x, y, φ = θ₂ − θ₁); lengths come out in
 units of ρ, signed (negative = reverse). The angle wrap is OMPL's for this space: to [−π, π].
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from ltlplan.motion.curves import LEFT, RIGHT, STRAIGHT, CurvePaths
+from ltlplan.motion.curves import LEFT, RIGHT, STRAIGHT, CurvePaths, follow_ompl_on_ties, near_ties
 
 _L, _R, _S, _N = LEFT, RIGHT, STRAIGHT, STRAIGHT  # a missing piece is a straight piece of length 0
 PATH_TYPES = np.array([
@@ -142,6 +149,10 @@ _FAMILIES: tuple[tuple[Formula, bool, int, Callable], ...] = (
     (_lp_rm_sm_rm, True, 10, lambda t, u, v: (v, u, -_H, t, 0)),
     (_lp_rm_s_lm_rp, False, 16, lambda t, u, v: (t, -_H, u, -_H, v)),             # CCSCC
 )
+_CANDIDATE_TYPES = np.array([base + reflect for _, _, base, _ in _FAMILIES for reflect in (0, 0, 1, 1)],
+                            dtype=np.intp)
+"""The path type of each of the 44 evaluations, in the order :func:`_candidates` yields them."""
+_CANDIDATES = len(_CANDIDATE_TYPES)
 
 
 def reeds_shepp_paths(starts: np.ndarray, ends: np.ndarray, rho: float) -> CurvePaths:
@@ -171,11 +182,36 @@ def reeds_shepp_paths(starts: np.ndarray, ends: np.ndarray, rho: float) -> Curve
     dx, dy = Q[:, 0] - P[:, 0], Q[:, 1] - P[:, 1]
     c, s = np.cos(P[:, 2]), np.sin(P[:, 2])
     x, y, phi = (c * dx + s * dy) / rho, (-s * dx + c * dy) / rho, Q[:, 2] - P[:, 2]
-    xb, yb = x * np.cos(phi) + y * np.sin(phi), x * np.sin(phi) - y * np.cos(phi)
     E = len(x)
+    totals = np.full((_CANDIDATES, E), np.inf)
     best = np.full(E, np.inf)
     lengths = np.zeros((E, 5))
-    ptype = np.zeros(E, dtype=np.intp)
+    choice = np.zeros(E, dtype=np.intp)
+    for k, (_, ok, seg) in enumerate(_candidates(x, y, phi)):
+        totals[k] = np.where(ok, np.abs(seg).sum(axis=1), np.inf)
+        better = totals[k] < best  # strict: the first candidate of least length stays, as in OMPL
+        best = np.where(better, totals[k], best)
+        lengths[better] = seg[better]
+        choice[better] = k
+    ptype = _CANDIDATE_TYPES[choice]
+    unresolved = np.zeros(E, dtype=bool)
+    near = near_ties(totals, choice)
+    rows = np.flatnonzero(near.any(axis=0))
+    if rows.size:
+        segs = np.stack([seg for _, _, seg in _candidates(x[rows], y[rows], phi[rows])])
+        turns_c = PATH_TYPES[np.broadcast_to(_CANDIDATE_TYPES[:, None], segs.shape[:2])]
+        kept, unresolved[rows] = follow_ompl_on_ties("reeds_shepp", P[rows], Q[rows], float(rho), turns_c,
+                                                     segs, near[:, rows], choice[rows])
+        lengths[rows] = segs[kept, np.arange(rows.size)]
+        ptype[rows] = _CANDIDATE_TYPES[kept]
+    return CurvePaths(starts=P, turns=PATH_TYPES[ptype], lengths=lengths, rho=float(rho), word=ptype,
+                      words=_word_names(), unresolved=unresolved)
+
+
+def _candidates(x: np.ndarray, y: np.ndarray,
+                phi: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """Yield (path type, valid (E,), signed pieces (E, 5)) of the 44 evaluations, in OMPL's order."""
+    xb, yb = x * np.cos(phi) + y * np.sin(phi), x * np.sin(phi) - y * np.cos(phi)
     with np.errstate(invalid="ignore", divide="ignore"):
         for formula, backwards, base_type, pieces in _FAMILIES:
             bx, by = (xb, yb) if backwards else (x, y)
@@ -184,13 +220,7 @@ def reeds_shepp_paths(starts: np.ndarray, ends: np.ndarray, rho: float) -> Curve
                                                 (-1, -1, 1, -1, 1)):
                 ok, t, u, v = formula(sx * bx, sy * by, sphi * phi)
                 seg = np.stack(np.broadcast_arrays(*pieces(t, u, v)), axis=1).astype(float) * sign
-                total = np.abs(seg).sum(axis=1)
-                better = ok & (total < best)
-                best = np.where(better, total, best)
-                lengths[better] = seg[better]
-                ptype[better] = base_type + reflect
-    turns = PATH_TYPES[ptype]
-    return CurvePaths(starts=P, turns=turns, lengths=lengths, rho=float(rho), word=ptype, words=_word_names())
+                yield base_type + reflect, ok, seg
 
 
 def _word_names() -> tuple[str, ...]:

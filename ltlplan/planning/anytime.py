@@ -78,7 +78,7 @@ def map_cannot_satisfy(region_map: RegionMap, automaton: BuchiAutomaton) -> bool
 
 def plan_until_found(region_map: RegionMap, formula: str | BuchiAutomaton, *, radius: float, seed: int = 0,
                      sampler: str = "uniform", max_samples: int = 10_000, batch: int = 50,
-                     growth: float = 1.0, shares: GuidanceShares | None = None,
+                     growth: float = 2.0, shares: GuidanceShares | None = None,
                      search_budget: float | None = None) -> Plan:
     """Grow the roadmap in batches until an accepting lasso exists or ``max_samples`` are spent.
 
@@ -101,7 +101,11 @@ def plan_until_found(region_map: RegionMap, formula: str | BuchiAutomaton, *, ra
         Samples added between two checks (the first batch); with ``growth`` > 1 batches grow
         geometrically, which bounds the number of checks by a logarithm of the budget.
     growth
-        Growth factor of the batch size (1: constant batches).
+        Growth factor of the batch size (1: constant batches). The default 2 doubles the roadmap at every
+        check, so the checks and the per-batch work of the roadmap builder form a geometric series: the
+        whole run costs a small constant times one run of ``plan(..., samples=k)`` at its final k (at
+        most about 1.8 times on the benchmark scenarios of :mod:`ltlplan.experiments.suite`), at the price
+        of a final k up to twice the smallest that would have done.
     shares
         Mixture weights of the guided sampler.
     search_budget

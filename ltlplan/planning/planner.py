@@ -24,7 +24,7 @@ from ltlplan.errors import InputError
 from ltlplan.motion.base import MotionModel, motion_model
 from ltlplan.planning.plan import Plan
 from ltlplan.planning.product import Lasso, ProductGraph, build_product, cheapest_lasso
-from ltlplan.roadmap.prm import Sampler, build_roadmap
+from ltlplan.roadmap.prm import Sampler, build_roadmap, resolve_radius
 from ltlplan.roadmap.transys import TransitionSystem
 from ltlplan.world.regions import RegionMap
 from ltlplan.world.scenario import load_scenario
@@ -73,7 +73,7 @@ def plan(
     formula: str,
     *,
     samples: int = 100,
-    radius: float = 0.2,
+    radius: float | str = 0.2,
     seed: int = 0,
     sampler: Sampler = "uniform",
     search_budget: float | None = None,
@@ -100,7 +100,8 @@ def plan(
     samples
         m, the number of PRM samples besides x0.
     radius
-        r, the connection radius.
+        r, the connection radius, or ``"auto"``: PRM*'s radius for ``samples``
+        (:func:`ltlplan.roadmap.prm.prm_star_radius`; point robot, not with ``until_found``).
     seed
         Seed of the sampler; the same seed gives the same plan.
     sampler
@@ -146,6 +147,9 @@ def plan(
     if until_found and car:
         raise InputError("the anytime mode (until_found) is only available for the point robot",
                          source="robot")
+    if until_found and isinstance(radius, str):
+        raise InputError("radius='auto' needs a sample count; the anytime mode (until_found) grows it",
+                         source="radius")
     if until_found:
         from ltlplan.planning.anytime import plan_until_found  # it imports this module
 
@@ -153,6 +157,7 @@ def plan(
                                 max_samples=max_samples, search_budget=search_budget)
     automaton = None
     start = time.perf_counter()
+    radius = resolve_radius(radius, region_map, samples, model)
     if isinstance(sampler, str) and sampler == "guided":
         from ltlplan.roadmap.sampling.guided import guided_roadmap
 

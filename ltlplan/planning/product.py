@@ -12,7 +12,10 @@ move q → q2 reading J(y), the label of the *target* vertex (the automaton read
 x0 included, [spec §4]). Its weight is the cost of x → y: the Euclidean length for the point robot, the
 path length for a car-like robot, whose roadmap is directed ([spec §9]). The initial states are (x0, q)
 for every q in δ(q_init, J(x0)). Only the part reachable from them is kept, renumbered ``0 … K−1`` in
-increasing global index (:attr:`ProductGraph.states` maps back).
+increasing global index (:attr:`ProductGraph.states` maps back). The graph is written directly in
+canonical CSR form, without a sort: row (x, q) lists T's edges x → y in increasing y and, for each, the
+moves q → q2 reading J(y) in increasing q2, so its columns y * Q + q2 increase; the reachable part keeps
+whole rows (the reached set is closed under successors and the renumbering increases).
 
 Search
 ------
@@ -30,7 +33,8 @@ sets of candidates with proven lower bounds:
 
 * ``cost(p) >= d(s, p)``: the prefix and the cycle's part from e to p form a path from s to p;
 * ``cost(p) >= min_C d(s, ·)`` + the cheapest edge out of p + the cheapest edge into p;
-* the *group bound*: for a set S of candidates, one Dijkstra on a two-layer copy of p's component gives,
+* the *group bound*: for a set S of candidates, a shortest walk in a two-layer copy of p's component
+  (two Dijkstra calls on the component, one per layer, :meth:`_Component.group_bound`) gives,
   for every p in S, ``R_S(p) = min over p' in S, e of  d(p', e) + d(s, e) + d(e, p)`` (a walk of at least
   one edge from p' to p, paying d(s, e) where it switches layer at e). Taking p' = p gives cost(p)'s own
   lasso, so ``R_S(p) <= cost(p)``. The smaller S, the tighter: S = {p} gives cost(p) itself.
@@ -52,7 +56,7 @@ costs, a label per vertex, an automaton transition table); :func:`build_product`
 :class:`~ltlplan.roadmap.transys.TransitionSystem` to it. Other abstractions that need T × B (a lattice of
 cells, a guided sampler's coarse graph) call :func:`product_arrays` rather than building their own.
 
-This module imports numpy and scipy only. It is longer than most (about 620 lines): the product and
+This module imports numpy and scipy only. It is longer than most (about 680 lines): the product and
 the search belong together, since the search's bounds are stated on the product's arrays.
 """
 
@@ -75,8 +79,8 @@ if TYPE_CHECKING:
     from ltlplan.roadmap.transys import TransitionSystem
 
 _NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker
-# Groups of at most this many candidates are evaluated exactly (one Dijkstra call for all of them)
-# rather than bounded and split: a group bound costs about as much as two evaluations.
+# Groups of at most this many candidates are evaluated exactly, one by one, rather than bounded and
+# split: a group bound costs as much as one evaluation (two Dijkstra searches).
 _LEAF = 4
 
 
@@ -204,48 +208,93 @@ def product_arrays(
     lengths = np.asarray(edge_lengths, dtype=np.float64)
     index_type = np.int32 if N * Q < 2**31 - 1 else np.int64
 
+    # T's directed adjacency in CSR order, columns ascending: for undirected T the reversed copies go
+    # first, so that a stable counting sort by tail leaves every row sorted (edges are sorted, i < j).
     if directed:
         tail, head, weight = edges[:, 0], edges[:, 1], lengths
     else:
-        tail = np.concatenate([edges[:, 0], edges[:, 1]])
-        head = np.concatenate([edges[:, 1], edges[:, 0]])
+        tail = np.concatenate([edges[:, 1], edges[:, 0]])
+        head = np.concatenate([edges[:, 0], edges[:, 1]])
         weight = np.concatenate([lengths, lengths])
-    # Group T's directed edges by the label of their target: every edge of a group is paired with the same
-    # automaton moves, so the product edges of a group are one outer product.
-    order = np.argsort(label_index[head], kind="stable")
-    bounds = np.searchsorted(label_index[head][order], np.arange(n_labels + 1))
-    rows, cols, data = [], [], []
-    for lab in range(n_labels):
-        q_from, q_to = np.nonzero(transitions[lab])
-        group = order[bounds[lab]:bounds[lab + 1]]
-        if len(q_from) == 0 or len(group) == 0:
-            continue
-        rows.append((tail[group, None] * Q + q_from[None, :]).astype(index_type).ravel())
-        cols.append((head[group, None] * Q + q_to[None, :]).astype(index_type).ravel())
-        data.append(np.repeat(weight[group], len(q_from)))
-    rows_a = np.concatenate(rows) if rows else np.zeros(0, dtype=index_type)
-    cols_a = np.concatenate(cols) if cols else np.zeros(0, dtype=index_type)
-    data_a = np.concatenate(data) if data else np.zeros(0)
+    t_graph = sp.coo_matrix((weight, (tail, head)), shape=(N, N)).tocsr()
+    del tail, head, weight
+    t_graph.sort_indices()  # a no-op unless ``edges`` came unsorted
+    t_ptr, t_head, t_weight = t_graph.indptr, t_graph.indices, t_graph.data
+    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending. Small dtypes
+    # for the per-T-edge arrays: they are the peak of the construction's memory.
+    succ_count = transitions.sum(axis=2).astype(np.min_scalar_type(Q))
+    width = int(succ_count.max()) if succ_count.size else 0
+    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=index_type)
+    l_idx, q_idx, q2_idx = np.nonzero(transitions)
+    flat_count = succ_count.ravel().astype(np.int64)
+    rank = np.arange(len(l_idx)) - (np.cumsum(flat_count) - flat_count)[l_idx * Q + q_idx]
+    moves[l_idx, q_idx, rank] = q2_idx
+    head_label = label_index[t_head].astype(np.min_scalar_type(max(n_labels - 1, 0)))
+    edge_tail = np.repeat(np.arange(N, dtype=index_type), np.diff(t_ptr))
 
+    def moves_per_edge(q: int, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Moves from q per T edge (in T's CSR order), and their running total (length E + 1)."""
+        counts = succ_count[labels, q]
+        cum = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, dtype=np.int64, out=cum[1:])
+        return counts, cum
+
+    # Product row (x, q) holds, for each T edge x -> y in order, the moves q -> q2 reading J(y), q2
+    # ascending: its columns y * Q + q2 come out sorted without any sort.
+    row_len = np.zeros((N, Q), dtype=np.int64)
+    for q in range(Q):
+        _, cum = moves_per_edge(q, head_label)
+        row_len[:, q] = cum[t_ptr[1:]] - cum[t_ptr[:-1]]
+    indptr = np.concatenate([[0], np.cumsum(row_len.ravel())]).astype(index_type)
+    nnz = int(indptr[-1])
+    indices = np.empty(nnz, dtype=index_type)
+    data = np.empty(nnz)
+    rows_start = indptr[:-1].reshape(N, Q)
+    for q in range(Q):
+        counts, cum = moves_per_edge(q, head_label)
+        # Where each T edge's moves start: the row's start plus the moves of the row's earlier edges.
+        base = cum[:-1]
+        base -= cum[t_ptr[:-1]][edge_tail]
+        base += rows_start[edge_tail, q]
+        for t in range(width):
+            sel = np.flatnonzero(counts > t)
+            if len(sel) == 0:
+                break
+            at = base[sel] + t
+            indices[at] = t_head[sel].astype(index_type) * Q + moves[head_label[sel], q, t]
+            data[at] = t_weight[sel]
+        del counts, cum, base
+    del t_graph, t_ptr, t_head, t_weight, head_label, edge_tail
     if N > 0:
         initial_global = np.nonzero(transitions[label_index[0], automaton_initial])[0].astype(np.int64)
     else:
         initial_global = np.zeros(0, dtype=np.int64)
-    full = sp.csr_matrix((data_a, (rows_a, cols_a)), shape=(N * Q, N * Q))
+    full = sp.csr_matrix((data, indices, indptr), shape=(N * Q, N * Q))
     reached = np.zeros(N * Q, dtype=bool)
     for s in initial_global:
         if not reached[s]:
             reached[csgraph.breadth_first_order(full, int(s), return_predecessors=False)] = True
     states = np.nonzero(reached)[0].astype(np.int64)
-    graph = full if len(states) == N * Q else full[states][:, states].tocsr()
-    local = np.full(N * Q, -1, dtype=np.int64)
-    local[states] = np.arange(len(states))
+    local = np.full(N * Q, -1, dtype=index_type)
+    local[states] = np.arange(len(states), dtype=index_type)
+    if len(states) == N * Q:
+        graph = full
+    else:
+        # The reached set is closed under successors: keeping its rows keeps every edge among them, and
+        # the renumbering is increasing, so each row stays sorted.
+        keep = np.repeat(reached, np.diff(indptr))
+        kept_len = np.diff(indptr)[states]
+        graph = sp.csr_matrix((data[keep], local[indices[keep]],
+                               np.concatenate([[0], np.cumsum(kept_len)]).astype(index_type)),
+                              shape=(len(states), len(states)))
+        del keep
+    del full, data, indices
     return ProductGraph(
         num_ts_states=N,
         num_automaton_states=Q,
         states=states,
         graph=graph,
-        initial=local[initial_global],
+        initial=local[initial_global].astype(np.int64),
         accepting=np.asarray(accepting, dtype=bool)[states % Q],
         points=points,
         seconds=time.perf_counter() - start,
@@ -360,7 +409,6 @@ class _Component:
             self.coords = np.asarray(product.points)[product.ts_states[members[cand]]]
         else:
             self.coords = self.distance[cand, None]
-        self._layered: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # CSR arrays, built once
 
     def open(self, positions: np.ndarray, best: float) -> np.ndarray:
         """The positions among ``positions`` still worth examining: not evaluated, bound below best."""
@@ -375,39 +423,36 @@ class _Component:
         return positions[order[:half]], positions[order[half:]]
 
     def group_bound(self, positions: np.ndarray, best: float) -> None:
-        """Raise the bounds of a group S to R_S(p) (module docstring) with one Dijkstra.
+        """Raise the bounds of a group S to R_S(p) (module docstring) with two Dijkstra calls on C.
 
-        The graph has two copies of the component, layer 0 (before paying the prefix) and layer 1, joined
-        by an edge (v, 0) → (v, 1) of weight d(s, v); a super-source leads to every successor of every p'
-        in S, in layer 0 at the edge's weight and in layer 1 at d(s, p') + the weight (entry e = p').
-        The distance to (p, 1) is R_S(p).
+        R_S(p) is a shortest walk in two copies of the component, layer 0 (before paying the prefix) and
+        layer 1, joined at every state v by a switch of weight d(s, v); it starts at some p' in S in layer 0
+        with at least one edge and ends at (p, 1). Rather than building that 2C-state graph it is solved
+        layer by layer: D0 = the distance from S (zero at S itself), then D1 = the distance from a source
+        that enters every v at D0(v) + d(s, v). A walk whose layer-1 part is not empty ends with an edge
+        u -> p: D1(u) + w(u, p); one whose layer-1 part is empty switches at p after at least one edge:
+        min over u -> p of D0(u) + w(u, p), plus d(s, p). R_S(p) is the smaller of the two.
         """
         C = len(self.members)
-        if self._layered is None:
-            # Row v of layer 0: v's edges, then the switch to (v, 1); row C + v: v's edges in layer 1.
-            g = self.graph
-            switch_at = g.indptr[1:]
-            self._layered = (
-                np.concatenate([np.insert(g.indices, switch_at, np.arange(C) + C), g.indices + C]),
-                np.concatenate([np.insert(g.data, switch_at, self.distance), g.data]),
-                np.concatenate([g.indptr + np.arange(C + 1), g.indptr[1:] + g.nnz + C]),
-            )
-        indices, data, indptr = self._layered
-        tails, pos = csr_row_entries(self.graph, self.candidates[positions])
-        heads, weights = self.graph.indices[pos], self.graph.data[pos]
-        cols = np.concatenate([heads, heads + C])
-        costs = np.concatenate([weights, self.distance[tails] + weights])
-        order = np.lexsort((costs, cols))
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = cols[order][1:] != cols[order][:-1]
-        cols, costs = cols[order][first], costs[order][first]
-        layered = sp.csr_matrix(
-            (np.concatenate([data, costs]), np.concatenate([indices, cols.astype(indices.dtype)]),
-             np.concatenate([indptr, [indptr[-1] + len(cols)]])),
-            shape=(2 * C + 1, 2 * C + 1))
-        reach = csgraph.dijkstra(layered, indices=2 * C, limit=best)
-        # Beyond the limit only "R_S(p) > best" is known, which is all the pruning needs.
-        bound = np.minimum(reach[C + self.candidates[positions]], best)
+        g = self.graph
+        sources = self.candidates[positions]
+        # Beyond ``best`` only "R_S(p) >= best" is needed, which is all the pruning uses.
+        d0 = csgraph.dijkstra(g, indices=sources, min_only=True, limit=best)
+        enter = d0 + self.distance
+        cols = np.flatnonzero(enter < best).astype(g.indices.dtype)
+        index_type = g.indices.dtype
+        with_source = sp.csr_matrix(
+            (np.concatenate([g.data, enter[cols]]), np.concatenate([g.indices, cols]),
+             np.concatenate([g.indptr, [g.nnz + len(cols)]]).astype(index_type)),
+            shape=(C + 1, C + 1))
+        d1 = csgraph.dijkstra(with_source, indices=C, limit=best)[:C]
+        del with_source
+        owner, pos = csr_row_entries(self.reverse, sources)
+        tails, weights = self.reverse.indices[pos], self.reverse.data[pos]
+        last = np.minimum(d1[tails] + weights, self.distance[owner] + (d0[tails] + weights))
+        bound = np.full(C, np.inf)
+        np.minimum.at(bound, owner, last)
+        bound = np.minimum(bound[sources], best)
         self.lower[positions] = np.maximum(self.lower[positions], bound)
 
     def evaluate(self, positions: np.ndarray, best: float) -> tuple[float, tuple | None]:
@@ -461,14 +506,19 @@ def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray
     graph = product.graph
     comp_min = np.minimum.reduceat(distance[by_component], starts[:-1])
 
-    def cheapest(matrix: sp.csr_matrix) -> np.ndarray:
-        rows = matrix[candidates]
-        owner = np.repeat(np.arange(len(candidates)), np.diff(rows.indptr))
-        weight = np.where(scc[rows.indices] == scc[candidates][owner], rows.data, np.inf)
-        return np.minimum.reduceat(weight, rows.indptr[:-1])  # every candidate row is non-empty
-
-    out_min = cheapest(graph)
-    in_min = cheapest(graph.T.tocsr())
+    rows = graph[candidates]
+    owner = np.repeat(np.arange(len(candidates)), np.diff(rows.indptr))
+    weight = np.where(scc[rows.indices] == scc[candidates][owner], rows.data, np.inf)
+    out_min = np.minimum.reduceat(weight, rows.indptr[:-1])  # every candidate row is non-empty
+    # Edges into candidates, found by their column (one pass over the columns instead of a transpose).
+    slot = np.full(graph.shape[0], -1, dtype=np.int64)
+    slot[candidates] = np.arange(len(candidates))
+    entries = np.flatnonzero(slot[graph.indices] >= 0)
+    heads = slot[graph.indices[entries]]
+    tails = np.searchsorted(graph.indptr, entries, side="right") - 1
+    inside = scc[tails] == scc[candidates][heads]
+    in_min = np.full(len(candidates), np.inf)
+    np.minimum.at(in_min, heads[inside], graph.data[entries[inside]])
     return np.maximum(distance[candidates], comp_min[scc[candidates]] + out_min + in_min)
 
 
@@ -587,11 +637,18 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
             heapq.heappush(queue, (float(comp.lower[positions].min()), serial, ci, positions, bounded))
             break
         if len(positions) <= _LEAF:
-            cost, found = comp.evaluate(positions, best)
-            stats["evaluated"] += len(positions)
+            # One candidate at a time, least bound first: each evaluation is two near-full Dijkstra
+            # searches per candidate, and a cheaper lasso found by the first often prunes the rest.
+            first = int(np.argmin(comp.lower[positions]))
+            cost, found = comp.evaluate(positions[first:first + 1], best)
+            stats["evaluated"] += 1
             stats["dijkstra_calls"] += 2
             if found is not None:
                 best, best_at = cost, (ci, *found)
+            rest = np.delete(positions, first)
+            if len(rest):
+                serial += 1
+                heapq.heappush(queue, (float(comp.lower[rest].min()), serial, ci, rest, bounded))
             continue
         if bounded:
             parts = comp.split(positions)

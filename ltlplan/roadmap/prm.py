@@ -28,11 +28,14 @@ check; a car-like model's edges are ordered pairs ([spec §9]). :func:`ompl_path
 :func:`ompl_interpolate` expose OMPL's own distance and interpolation so that plans and tests can be
 re-checked against OMPL.
 
+Radius: ``radius="auto"`` is PRM*'s radius for the sample count (:func:`prm_star_radius`: Karaman and
+Frazzoli's bound times 1.1, with μ(X_free) from :func:`free_measure`).
+
 Size: before sampling, :func:`estimate_roadmap_bytes` estimates the edges (m²/2 · vol(B_r ∩ D)/vol(D),
 twice that when directed) and the bytes they cost through the candidate arrays, the edge list and the
 product, and :func:`ltlplan.sizing.check_memory` refuses a job that would not fit ([spec §10]).
 
-The module is longer than most (about 700 lines) because it is the one home of everything that touches
+The module is longer than most (about 850 lines) because it is the one home of everything that touches
 OMPL: the state spaces, the validity checker, motion validator and sampler callbacks, the PRM wrapper, the
 builder and the OMPL reference helpers; splitting it would spread the OMPL import over several modules.
 
@@ -71,10 +74,12 @@ Robot = str | MotionModel
 
 # Segments per edge-check call: bounds the memory of the vectorized check.
 _CHECK_CHUNK = 1 << 17
-# Bytes per expected edge: the k-d tree's candidate pair (~3 int64 + a float), the check's temporaries
-# (start and end rows, masks), the edge list and its CSR adjacency, and the product's share (its rows,
-# columns and weights for about two automaton moves per edge, both directions).
-_BYTES_PER_EDGE = 200.0
+# Bytes per expected edge, measured: the peak resident memory of roadmap + product + lasso search above
+# the interpreter's, divided by the edges (benchmarks/scale.py: 231 B at m = 10⁶ and 244 B at 3·10⁵ on
+# fig1, about 250 B on many_goals, for the report's formula, 4–5 product edges per roadmap edge). The
+# peak is the product's construction; the roadmap alone peaks at about 130 B per edge (the k-d tree's
+# candidate pairs, the check's temporaries, the edge list and its sort keys). Rounded up.
+_BYTES_PER_EDGE = 260.0
 
 
 def estimate_roadmap_bytes(region_map: RegionMap, vertices: int, radius: float, *, directed: bool = False,
@@ -95,12 +100,111 @@ def estimate_roadmap_bytes(region_map: RegionMap, vertices: int, radius: float, 
     with np.errstate(over="ignore", invalid="ignore"):
         extent = np.asarray(region_map.bounds[:, 1] - region_map.bounds[:, 0], dtype=float)
         volume = float(np.prod(extent))
-    ball = math.pi ** (n / 2) / math.gamma(n / 2 + 1) * float(radius) ** n
+        # Every pair of D lies within its diameter, so a larger r gives the same share (1): clamp before
+        # the power, which overflows for huge r.
+        reach = min(float(radius), float(np.sqrt(np.sum(extent * extent))))
+    ball = math.pi ** (n / 2) / math.gamma(n / 2 + 1) * reach ** n
     share = 1.0 if not np.isfinite(volume) or volume <= 0 else min(1.0, ball / volume)
     m = float(vertices)
     edges = m * m / 2.0 * share * (2.0 if directed else 1.0)
     per_vertex = 8.0 * (state_dim or n) * 4 + 64.0  # the points, their copies, labels, OMPL's milestone
     return edges, edges * _BYTES_PER_EDGE + m * per_vertex
+
+
+# PRM*'s radius (Karaman & Frazzoli, "Sampling-based algorithms for optimal motion planning", IJRR 30(7),
+# 2011, Thm. 34): γ_PRM* > γ* = 2 (1 + 1/d)^(1/d) (μ(X_free)/ζ_d)^(1/d); we take 1.1 γ*.
+PRM_STAR_FACTOR = 1.1
+# Most cells the exact n-D free-volume count may visit (box maps; beyond it μ(D) is used, an upper bound).
+_MAX_VOLUME_CELLS = 1 << 20
+
+
+def free_measure(region_map: RegionMap) -> float:
+    """μ(X_free): the volume of the points of D whose label has no ``obstacle`` ([PPFM §3]; [spec §1]).
+
+    A point takes the labels of the first region that contains it, so the obstacle part is the union of
+    each obstacle region minus the regions before it. Exact in 2-D (shapely areas); for n-D box maps,
+    exact by the cells between the boxes' breakpoints when there are at most about 10⁶ of them, else
+    μ(D). Never below the true value, so a radius computed from it keeps PRM*'s bound.
+
+    Examples
+    --------
+    >>> from ltlplan.world.builtins import fig1
+    >>> 0.0 < free_measure(fig1()) < 1.0
+    True
+    """
+    import shapely
+
+    bounds = np.asarray(region_map.bounds, dtype=float)
+    total = float(np.prod(bounds[:, 1] - bounds[:, 0]))
+    obstacle = getattr(region_map, "obstacle_label", "obstacle")
+    if not any(obstacle in region.labels for region in region_map.regions):
+        return total
+    if region_map.dim == 2:
+        domain = shapely.box(bounds[0, 0], bounds[1, 0], bounds[0, 1], bounds[1, 1])
+        covered = shapely.Polygon()
+        blocked = shapely.Polygon()
+        for region in region_map.regions:
+            shape = shapely.intersection(region.geometry, domain)
+            if obstacle in region.labels:
+                blocked = shapely.union(blocked, shapely.difference(shape, covered))
+            covered = shapely.union(covered, shape)
+        return total - float(shapely.area(blocked))
+    cuts = [np.unique(np.clip(np.concatenate([[lo, hi]] + [r.box[k] for r in region_map.regions
+                                                               if r.box is not None]), lo, hi))
+            for k, (lo, hi) in enumerate(bounds)]
+    if math.prod(len(c) - 1 for c in cuts) > _MAX_VOLUME_CELLS:
+        return total
+    # Labels are constant on each open cell between breakpoints: test its centre, weigh by its volume.
+    centres = np.meshgrid(*[(c[1:] + c[:-1]) / 2 for c in cuts], indexing="ij")
+    widths = np.meshgrid(*[np.diff(c) for c in cuts], indexing="ij")
+    points = np.stack([g.ravel() for g in centres], axis=1)
+    volume = np.prod(np.stack([w.ravel() for w in widths], axis=1), axis=1)
+    labels = region_map.region_labels
+    blocked = np.array([obstacle in labels[k] for k in region_map.region_index(points).tolist()])
+    return total - float(volume[blocked].sum())
+
+
+def prm_star_radius(region_map: RegionMap, samples: int, *, factor: float = PRM_STAR_FACTOR) -> float:
+    """PRM*'s connection radius r(n) = γ (log n / n)^(1/d) for a roadmap of n = samples + 1 vertices.
+
+    γ = ``factor`` · 2 (1 + 1/d)^(1/d) (μ(X_free)/ζ_d)^(1/d), ζ_d the volume of the unit d-ball and
+    μ(X_free) from :func:`free_measure`: Karaman & Frazzoli's bound for asymptotic optimality of PRM*
+    (γ_PRM* > 2 (1 + 1/d)^(1/d) (μ(X_free)/ζ_d)^(1/d); S. Karaman and E. Frazzoli, IJRR 30(7), 2011,
+    Thm. 34), with a margin ``factor`` > 1
+    (default 1.1). The expected number of neighbours is then ``factor``^d 2^d (1 + 1/d) μ(X_free)/μ(D)
+    · log n, about 7.3 log n on a mostly free square.
+
+    Examples
+    --------
+    >>> from ltlplan.world.builtins import fig1
+    >>> r = prm_star_radius(fig1(), 10_000)
+    >>> 0.02 < r < 0.05, prm_star_radius(fig1(), 100_000) < r
+    (True, True)
+    """
+    samples = _check_count(samples, "samples")
+    if not (isinstance(factor, (int, float)) and factor > 1):
+        raise InputError(f"must be a number > 1, got {factor!r}", source="factor")
+    d = region_map.dim
+    n = max(samples + 1, 2)
+    zeta = math.pi ** (d / 2) / math.gamma(d / 2 + 1)
+    gamma = factor * 2.0 * (1.0 + 1.0 / d) ** (1.0 / d) * (free_measure(region_map) / zeta) ** (1.0 / d)
+    return gamma * (math.log(n) / n) ** (1.0 / d)
+
+
+def resolve_radius(radius: float | str, region_map: RegionMap, samples: int, robot: Robot = "point") -> float:
+    """Return ``radius``, or PRM*'s radius (:func:`prm_star_radius`) for ``radius="auto"``.
+
+    ``"auto"`` is the Euclidean PRM* radius, so it is only offered for the point robot.
+    """
+    if isinstance(radius, str):
+        if radius != "auto":
+            raise InputError(f"must be a positive number or 'auto', got {radius!r}", source="radius")
+        name = robot if isinstance(robot, str) else robot.name
+        if name != "point":
+            raise InputError("radius='auto' (PRM*'s radius) is only defined for the point robot",
+                             source="radius")
+        return prm_star_radius(region_map, samples)
+    return radius
 
 
 def _reader(kind: str, dim: int) -> Callable[[ob.State], list[float]]:
@@ -113,6 +217,12 @@ def _reader(kind: str, dim: int) -> Callable[[ob.State], list[float]]:
 def _writer(kind: str, dim: int) -> Callable[[ob.State, list[float]], None]:
     """How to write a list of floats into an OMPL state of this kind."""
     if kind == "real_vector":
+        if dim == 2:  # the common case, once per sample: item assignment is cheaper than a slice
+            def write_2d(state: ob.State, x: list[float]) -> None:
+                state[0] = x[0]
+                state[1] = x[1]
+            return write_2d
+
         def write(state: ob.State, x: list[float]) -> None:
             state[0:dim] = x
         return write
@@ -155,7 +265,12 @@ class _InsideBox(ob.StateValidityChecker):
         self._read = read
 
     def valid_values(self, x: list[float]) -> bool:
-        return all(lo <= v <= hi for lo, v, hi in zip(self._low, x[:self._dim], self._high, strict=True))
+        # A plain loop, not all() over a generator: called once per sample, it costs less. x may carry a
+        # heading after the position (strict=False stops at the position).
+        for lo, v, hi in zip(self._low, x, self._high, strict=False):  # noqa: SIM110
+            if not lo <= v <= hi:
+                return False
+        return True
 
     def isValid(self, state: ob.State) -> bool:  # noqa: N802 (OMPL's name)
         # OMPL's C++ side needs a real Python bool (a numpy bool raises std::bad_cast).
@@ -184,48 +299,79 @@ class _FeedSampler(ob.ValidStateSampler):
 
     Every state it returns has passed the validity checker and is recorded in ``drawn``, in the order PRM
     receives them, so the builder knows its vertices without asking PRM.
+
+    Speed: :meth:`sample` is the one Python call PRM makes per sample, about 10⁶ of them for a large
+    roadmap, so its body is a closure over local variables (no attribute look-ups on this nanobind object)
+    and PRM's termination condition is evaluated in C++: a condition that never fires by itself
+    (``plannerNonTerminatingCondition``), terminated from here once the batch is complete.
     """
 
     def __init__(self, si: ob.SpaceInformation, checker: _InsideBox, spec: SpaceSpec, seed: int,
                  write: Callable) -> None:
         super().__init__(si)
         self.setName("ltlplan")
-        self._checker = checker
-        self._dim = spec.state_dim
+        dim = spec.state_dim
+        self._dim = dim
         # A pose's heading is drawn uniformly in [−π, π) like the coordinates ([spec §9]).
-        self._bounds = [(float(lo), float(hi)) for lo, hi in spec.bounds]
+        bounds = [(float(lo), float(hi)) for lo, hi in spec.bounds]
         if spec.kind != "real_vector":
-            self._bounds.append((-math.pi, math.pi))
-        self._write = write
+            bounds.append((-math.pi, math.pi))
         self._rng = ou.RNG(seed)  # a local seed: deterministic whatever else in the process uses OMPL
-        self._queue: list[list[float]] = []
-        self._drawn: list[list[float]] = []
-        self.attempts = 0
+        uniform = self._rng.uniformReal
+        valid = checker.valid_values
+        # The batch in progress: queue (popped from the end), drawn points, [attempts, target, limit], stop.
+        queue: list[list[float]] = []
+        drawn: list[list[float]] = []
+        counters = [0, 0, 0]
+        stop: list[ob.PlannerTerminationCondition] = []
+        fix_heading = spec.kind != "real_vector"  # a pose's third entry; a 3-D point's z is left alone
 
-    def start(self, queue: np.ndarray | None) -> None:
-        self._queue = [] if queue is None else queue.tolist()[::-1]  # popped from the end
-        self._drawn = []
-        self.attempts = 0
+        def sample(state: ob.State) -> bool:
+            counters[0] += 1
+            if counters[0] > counters[2]:
+                stop[0].terminate()
+            x = queue.pop() if queue else [uniform(lo, hi) for lo, hi in bounds]
+            if fix_heading and x[2] >= math.pi:
+                x[2] = -math.pi  # uniformReal may return the upper end; headings live in [−π, π)
+            write(state, x)
+            if not valid(x):
+                return False
+            drawn.append(x)
+            if len(drawn) >= counters[1]:
+                stop[0].terminate()
+            return True
+
+        self._sample = sample
+        self._queue, self._drawn, self._counters, self._stop = queue, drawn, counters, stop
+
+    def start(self, points: np.ndarray | None, target: int, limit: int,
+              stop: ob.PlannerTerminationCondition) -> None:
+        """Begin a batch: ``stop.terminate()`` after ``target`` samples or more than ``limit`` attempts."""
+        self._queue[:] = [] if points is None else points.tolist()[::-1]  # popped from the end
+        self._drawn.clear()
+        self._counters[:] = [0, target, limit]
+        self._stop[:] = [stop]
+        if target <= 0:
+            stop.terminate()
+
+    def finish(self) -> None:
+        self._stop.clear()  # the condition belongs to one growRoadmap call
 
     @property
     def count(self) -> int:
         return len(self._drawn)
 
+    @property
+    def attempts(self) -> int:
+        return self._counters[0]
+
     def take(self) -> np.ndarray:
         out = np.array(self._drawn, dtype=float).reshape(-1, self._dim)
-        self._drawn = []
+        self._drawn.clear()
         return out
 
     def sample(self, state: ob.State) -> bool:
-        self.attempts += 1
-        x = self._queue.pop() if self._queue else [self._rng.uniformReal(lo, hi) for lo, hi in self._bounds]
-        if len(x) > 2 and self._dim == 3 and x[2] >= math.pi:
-            x[2] = -math.pi  # uniformReal may return the upper end; headings live in [−π, π)
-        self._write(state, x)
-        if not self._checker.valid_values(x):
-            return False
-        self._drawn.append(x)
-        return True
+        return self._sample(state)
 
     def sampleNear(self, state: ob.State, near: ob.State, distance: float) -> bool:  # noqa: N802
         # Only PRM's expandRoadmap asks for this; the builder never expands (bounce walks are not i.i.d.).
@@ -265,10 +411,10 @@ class _OmplPrm:
     def grow(self, count: int, queue: np.ndarray | None) -> np.ndarray:
         """Let PRM add ``count`` milestones (the queued points first); return them in PRM's order."""
         sampler = self.sampler
-        sampler.start(queue)
-        limit = 100 * count + 1000
-        ptc = ob.PlannerTerminationCondition(lambda: sampler.count >= count or sampler.attempts > limit)
+        ptc = ob.plannerNonTerminatingCondition()
+        sampler.start(queue, count, 100 * count + 1000, ptc)
         self.prm.growRoadmapPtc(ptc)
+        sampler.finish()
         if sampler.count != count:
             raise RuntimeError(f"OMPL's PRM added {sampler.count} of {count} milestones")
         return sampler.take()
@@ -574,8 +720,16 @@ class RoadmapBuilder:
         if self._edges_cache is None:
             edges = np.concatenate(self._edge_blocks) if self._edge_blocks else np.empty((0, 2), np.intp)
             costs = np.concatenate(self._cost_blocks) if self._cost_blocks else np.empty(0)
-            order = np.lexsort((edges[:, 1], edges[:, 0]))
-            self._edges_cache, self._costs_cache = edges[order], costs[order]
+            # One int64 key per edge, i * N + j, sorts like (i, j): a single-key sort instead of a lexsort.
+            key = edges[:, 0].astype(np.int64) * max(self.num_vertices, 1) + edges[:, 1]
+            if self.robot.name == "point":  # no costs to carry along: sort the keys themselves
+                key.sort()
+                pairs = np.divmod(key, max(self.num_vertices, 1))
+                self._edges_cache = np.stack(pairs, axis=1).astype(np.intp)
+                self._costs_cache = costs
+            else:
+                order = np.argsort(key)
+                self._edges_cache, self._costs_cache = edges[order], costs[order]
             self._edge_blocks, self._cost_blocks = [self._edges_cache], [self._costs_cache]
         return self._edges_cache
 
@@ -644,7 +798,7 @@ class RoadmapBuilder:
         self.close()
 
 
-def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: int = 0,
+def build_roadmap(region_map: RegionMap, samples: int, radius: float | str, *, seed: int = 0,
                   sampler: Sampler = "uniform", robot: Robot = "point",
                   turning_radius: float | None = None) -> TransitionSystem:
     """Build the transition system of [PPFM §4.1–4.2] (Algorithm 1) with ``samples`` samples and radius r.
@@ -661,7 +815,7 @@ def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: i
     samples
         m, the number of samples (not counting x0).
     radius
-        r > 0.
+        r > 0, or ``"auto"``: PRM*'s radius for m samples (:func:`prm_star_radius`, point robot only).
     seed
         Non-negative integer; the same seed gives the same roadmap.
     sampler
@@ -694,6 +848,7 @@ def build_roadmap(region_map: RegionMap, samples: int, radius: float, *, seed: i
     ((101, 3), True)
     """
     samples = _check_count(samples, "samples")
+    radius = resolve_radius(radius, region_map, samples, robot)
     with RoadmapBuilder(region_map, radius, seed=seed, sampler=sampler, robot=robot,
                         turning_radius=turning_radius) as builder:
         builder.add_samples(samples)

@@ -294,7 +294,16 @@ class TransitionSystem:
             return self.edge_costs
         if len(self.edges) == 0:
             return np.zeros(0)
-        return np.linalg.norm(self.points[self.edges[:, 1]] - self.points[self.edges[:, 0]], axis=1)
+        # sqrt(Σ_k d_k²) summed in coordinate order, one coordinate at a time (no (E, n) temporaries): for
+        # rows this short it is the arithmetic of ``np.linalg.norm(d, axis=1)``, bit for bit.
+        i, j = self.edges[:, 0], self.edges[:, 1]
+        total = np.zeros(len(i))
+        for k in range(self.points.shape[1]):
+            column = self.points[:, k]
+            d = column[j] - column[i]
+            d *= d
+            total += d
+        return np.sqrt(total)
 
     @cached_property
     def adjacency(self) -> sp.csr_matrix:

@@ -47,6 +47,7 @@ distance exactly r is allowed, as the closure rule of [spec §2] allows it.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,10 +56,11 @@ from typing import Any
 import numpy as np
 import shapely
 
-from ltlplan.errors import InputError
+from ltlplan.errors import AbstractionWarning, InputError
 from ltlplan.ragged import ranges
 from ltlplan.world.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid, read_grid
 from ltlplan.world.regions import Region, RegionMap
+from ltlplan.world.scenario import check_regular_file, shown
 
 QUAD_SEGS = 4
 # (segment, cell) pairs per chunk of the raster check: bounds its temporary arrays.
@@ -130,6 +132,9 @@ class RasterMap:
         (H, W) bool: the obstacle cells (occupied, and unknown unless counted as free).
     radius
         The robot's radius.
+    unknown, obstacle_label
+        The scenario's ``unknown`` choice (``"obstacle"`` or ``"free"``) and its ``obstacle_label``: what
+        space outside the pixels counts as where a grid MDP pads D to whole cells ([spec §8]).
 
     Examples
     --------
@@ -146,6 +151,8 @@ class RasterMap:
     grid: OccupancyGrid
     blocked: np.ndarray
     radius: float
+    unknown: str = "obstacle"
+    obstacle_label: str = "obstacle"
 
     def collisions(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Return, per segment, whether the disk robot moving along it overlaps an obstacle cell.
@@ -247,14 +254,13 @@ def _partition(layers: list[tuple[str, frozenset[str], shapely.Geometry]]
 
 def _resolve(value: Any, entry: str, source: str, base: Path) -> Path:
     if not isinstance(value, str) or not value:
-        raise InputError(f"{entry}: expected a map file name, got {value!r}", source)
+        raise InputError(f"{entry}: expected a map file name, got {shown(value)}", source)
     path = Path(value)
     return path if path.is_absolute() else base / path
 
 
 def _read(path: Path, entry: str, source: str, map_resolution: float | None) -> OccupancyGrid:
-    if not path.is_file():
-        raise InputError(f"{entry}: map file {str(path)!r} not found", source)
+    check_regular_file(path, source, f"{entry}: map file {str(path)!r}")
     try:
         return read_grid(path, map_resolution)
     except InputError as exc:
@@ -294,7 +300,7 @@ def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
     grid = _read(_resolve(data["map"], "map", source, base), "map", source, map_res)
     unknown = data.get("unknown", "obstacle")
     if unknown not in ("obstacle", "free"):
-        raise InputError(f"unknown: expected 'obstacle' or 'free', got {unknown!r}", source)
+        raise InputError(f"unknown: expected 'obstacle' or 'free', got {shown(unknown)}", source)
     radius = number(data.get("robot_radius", 0.0), "robot_radius", source)
     if radius < 0:
         raise InputError(f"robot_radius: must be at least 0, got {radius:g}", source)
@@ -302,6 +308,9 @@ def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
     problem = proposition_problem(obstacle_label)
     if problem:
         raise InputError(f"obstacle_label: {problem}", source)
+    if obstacle_label == free_label:
+        raise InputError(f"obstacle_label: {obstacle_label!r} is also the free_label; walls and free space "
+                         "need different labels", source)
     blocked = grid.cells == OCCUPIED
     if unknown == "obstacle":
         blocked |= grid.cells == UNKNOWN
@@ -317,13 +326,15 @@ def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
     obstacle = _to_world(obstacle_px, grid)
     layers: list[tuple[str, frozenset[str], shapely.Geometry]] = [("obstacle", frozenset({obstacle_label}),
                                                                     obstacle)]
+    kinds = ["the obstacle"]   # per layer, how a warning names it
     masks = data.get("masks", [])
     if not isinstance(masks, list):
-        raise InputError(f"masks: expected a list of {{map, label}} entries, got {masks!r}", source)
+        raise InputError(f"masks: expected a list of {{map, label}} entries, got {shown(masks)}", source)
     for i, entry in enumerate(masks):
         where = f"masks[{i}]"
         if not isinstance(entry, Mapping) or set(entry) != {"map", "label"}:
-            raise InputError(f"{where}: expected a mapping with keys map and label, got {entry!r}", source)
+            raise InputError(f"{where}: expected a mapping with keys map and label, got {shown(entry)}",
+                             source)
         problem = proposition_problem(entry["label"])
         if problem:
             raise InputError(f"{where}: label: {problem}", source)
@@ -338,6 +349,7 @@ def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
                              "map's grid frame)", source)
         geom = _to_world(cells_polygon(mask.cells == OCCUPIED), grid)
         layers.append((f"{entry['label']}", frozenset({entry["label"]}), geom))
+        kinds.append(f"{where} ({entry['label']})")
     dbox = shapely.box(bounds[0, 0], bounds[1, 0], bounds[0, 1], bounds[1, 1])
     for k, zone in enumerate(zones):
         assert zone.geometry is not None
@@ -345,7 +357,19 @@ def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
             raise InputError(f"regions[{k}] ({zone.name}) is not inside the map's extent D = "
                              f"{bounds.tolist()}", source)
         layers.append((zone.name, zone.labels, zone.geometry))
-    regions = [Region(name=piece, labels=labels, geometry=poly) for piece, labels, poly in _partition(layers)]
+        kinds.append(f"regions[{k}] ({zone.name})")
+    pieces = _partition(layers)
+    regions = [Region(name=piece, labels=labels, geometry=poly) for piece, labels, poly in pieces]
+    # A zone or mask that the layers above took entirely (or a mask with no occupied pixel) keeps its
+    # labels as propositions: a formula over them stays valid, and they hold nowhere ([spec §8]).
+    names = [piece for piece, _, _ in pieces]
+    for k, (layer, _, _) in enumerate(layers):
+        if k > 0 and not any(n == layer or n.startswith(f"{layer}#") for n in names):
+            warnings.warn(AbstractionWarning(
+                f"{source}: {kinds[k]} has no area left (covered by walls or higher layers, or no occupied "
+                "pixel); its labels hold nowhere"), stacklevel=2)
+    carried = frozenset().union(*(labels for _, labels, _ in pieces))
+    unused = frozenset().union(*(labels for _, labels, _ in layers)) - carried - {free_label}
     if initial.shape != (2,) or not (np.all(initial >= bounds[:, 0]) and np.all(initial <= bounds[:, 1])):
         raise InputError(f"initial: x0 = {initial.tolist()} lies outside the map's extent D = "
                          f"{bounds.tolist()}", source)
@@ -353,5 +377,6 @@ def region_map_from_map(data: Mapping, source: str, base_dir: str | Path | None,
         raise InputError(f"initial: x0 = {initial.tolist()} lies inside the obstacle region (occupied cells "
                          f"grown by robot_radius {radius:g}); move it into free space", source)
     region_map = RegionMap(bounds=bounds, initial=initial, regions=tuple(regions), free_label=free_label,
-                           name=name, source=source, raster=RasterMap(grid, blocked, radius))
+                           name=name, source=source, unused_labels=unused,
+                           raster=RasterMap(grid, blocked, radius, unknown, obstacle_label))
     return region_map

@@ -30,15 +30,13 @@ Every problem is an :class:`~ltlplan.errors.InputError` naming the file and the 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-import yaml
 
 from ltlplan.errors import InputError
+from ltlplan.world.scenario import check_regular_file, load_yaml_text, number, read_text_file, shown
 
 MAP_YAML_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
 _REQUIRED_MAP_KEYS = ("image", "resolution", "origin", "occupied_thresh", "free_thresh")
@@ -106,14 +104,6 @@ class OccupancyGrid:
                 and self.origin == other.origin)
 
 
-def _number(value: Any, entry: str, source: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"{entry}: expected a number, got {value!r}", source)
-    if not math.isfinite(float(value)):
-        raise InputError(f"{entry}: expected a finite number, got {value!r}", source)
-    return float(value)
-
-
 def classify(pixels: np.ndarray, mode: str = "trinary", negate: bool = False, occupied_thresh: float = 0.65,
              free_thresh: float = 0.196) -> np.ndarray:
     """Classify image pixels as FREE / OCCUPIED / UNKNOWN with map_server's rules (module docstring).
@@ -171,11 +161,10 @@ def classify(pixels: np.ndarray, mode: str = "trinary", negate: bool = False, oc
     return out
 
 
-def _read_image(path: Path, entry: str, source: str) -> np.ndarray:
+def _read_image(path: Path, entry: str, source: str, given: str) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
-    if not path.is_file():
-        raise InputError(f"{entry}: image file {path.name!r} not found (looked for {path})", source)
+    check_regular_file(path, source, f"{entry}: image file {given!r}")
     try:
         with Image.open(path) as opened:
             opened.load()
@@ -190,10 +179,10 @@ def _read_image(path: Path, entry: str, source: str) -> np.ndarray:
                     has_alpha = img.mode == "PA" or (img.mode == "P" and "transparency" in img.info)
                     img = img.convert("L" if img.mode == "1" else "RGBA" if has_alpha else "RGB")
                 pixels = np.asarray(img)
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
-        raise InputError(f"{entry}: cannot read the pixels of {path.name!r} ({exc})", source) from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
+        raise InputError(f"{entry}: cannot read the pixels of {given!r} ({exc})", source) from None
     if pixels.ndim not in (2, 3) or pixels.size == 0 or pixels.dtype not in (np.uint8, np.float64):
-        raise InputError(f"{entry}: cannot read the pixels of {path.name!r} (unsupported image layout "
+        raise InputError(f"{entry}: cannot read the pixels of {given!r} (unsupported image layout "
                          f"{pixels.shape} {pixels.dtype})", source)
     return pixels
 
@@ -218,32 +207,27 @@ def read_map_yaml(path: str | Path) -> OccupancyGrid:
     """
     path = Path(path)
     source = str(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read map file: {getattr(exc, 'strerror', None) or exc}", source) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"YAML syntax error: {exc}", source) from None
+    data = load_yaml_text(read_text_file(path, source, "map file"), source)
     if not isinstance(data, dict):
         raise InputError(f"expected a map YAML mapping with keys {', '.join(_REQUIRED_MAP_KEYS)}", source)
     for key in data:
         if key not in MAP_YAML_KEYS:
-            raise InputError(f"unknown key {key!r} (known keys: {', '.join(MAP_YAML_KEYS)})", source)
+            raise InputError(f"unknown key {shown(key)} (known keys: {', '.join(MAP_YAML_KEYS)})", source)
     for key in _REQUIRED_MAP_KEYS:
         if key not in data:
-            raise InputError(f"missing key {key!r}", source)
-    resolution = _number(data["resolution"], "resolution", source)
+            raise InputError(f"missing key {shown(key)}", source)
+    resolution = number(data["resolution"], "resolution", source)
     if resolution <= 0:
         raise InputError(f"resolution: must be positive, got {resolution:g}", source)
     origin = data["origin"]
     if not isinstance(origin, list) or len(origin) not in (2, 3):
-        raise InputError(f"origin: expected [x, y, yaw], got {origin!r}", source)
-    x0, y0 = (_number(c, f"origin[{i}]", source) for i, c in enumerate(origin[:2]))
-    if len(origin) == 3 and _number(origin[2], "origin[2]", source) != 0.0:
+        raise InputError(f"origin: expected [x, y, yaw], got {shown(origin)}", source)
+    x0, y0 = (number(c, f"origin[{i}]", source) for i, c in enumerate(origin[:2]))
+    if len(origin) == 3 and number(origin[2], "origin[2]", source) != 0.0:
         raise InputError(f"origin[2]: a rotated map (yaw {origin[2]!r}) is not supported; the yaw must be 0",
                          source)
-    occ_th = _number(data["occupied_thresh"], "occupied_thresh", source)
-    free_th = _number(data["free_thresh"], "free_thresh", source)
+    occ_th = number(data["occupied_thresh"], "occupied_thresh", source)
+    free_th = number(data["free_thresh"], "free_thresh", source)
     for name, value in (("occupied_thresh", occ_th), ("free_thresh", free_th)):
         if not 0.0 <= value <= 1.0:
             raise InputError(f"{name}: must lie in [0, 1], got {value:g}", source)
@@ -251,14 +235,14 @@ def read_map_yaml(path: str | Path) -> OccupancyGrid:
         raise InputError(f"free_thresh: {free_th:g} must be less than occupied_thresh {occ_th:g}", source)
     negate = data.get("negate", 0)
     if negate not in (0, 1) or (not isinstance(negate, bool | int)):
-        raise InputError(f"negate: expected 0 or 1, got {negate!r}", source)
+        raise InputError(f"negate: expected 0 or 1, got {shown(negate)}", source)
     mode = data.get("mode", "trinary")
     if mode not in MODES:
-        raise InputError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}", source)
+        raise InputError(f"mode: expected one of {', '.join(MODES)}, got {shown(mode)}", source)
     image = data["image"]
     if not isinstance(image, str) or not image:
-        raise InputError(f"image: expected a file name, got {image!r}", source)
-    pixels = _read_image(path.parent / image, "image", source)
+        raise InputError(f"image: expected a file name, got {shown(image)}", source)
+    pixels = _read_image(path.parent / image, "image", source, image)
     cells = classify(pixels, mode, bool(negate), occ_th, free_th)
     grey = pixels if pixels.ndim == 2 else pixels[:, :, :3 if pixels.shape[2] >= 3 else 1].mean(axis=2)
     return OccupancyGrid(cells=cells, resolution=resolution, origin=(x0, y0),
@@ -279,24 +263,21 @@ def read_movingai(path: str | Path, resolution: float = 1.0) -> OccupancyGrid:
     """
     path = Path(path)
     source = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read map file: {getattr(exc, 'strerror', None) or exc}", source) from None
+    lines = read_text_file(path, source, "map file").splitlines()
     header: dict[str, str] = {}
     i = 0
     while i < len(lines) and lines[i].strip() != "map":
         parts = lines[i].split()
         if len(parts) != 2 or parts[0] not in ("type", "height", "width"):
             raise InputError(f"line {i + 1}: expected 'type octile', 'height H', 'width W' or 'map', "
-                             f"got {lines[i]!r}", source)
+                             f"got {shown(lines[i])}", source)
         header[parts[0]] = parts[1]
         i += 1
     for key in ("type", "height", "width"):
         if key not in header:
-            raise InputError(f"missing header line {key!r}", source)
+            raise InputError(f"missing header line {shown(key)}", source)
     if header["type"] != "octile":
-        raise InputError(f"type: expected 'octile', got {header['type']!r}", source)
+        raise InputError(f"type: expected 'octile', got {shown(header['type'])}", source)
     try:
         h, w = int(header["height"]), int(header["width"])
     except ValueError:
@@ -306,15 +287,16 @@ def read_movingai(path: str | Path, resolution: float = 1.0) -> OccupancyGrid:
     rows = [line.rstrip("\r\n") for line in lines[i + 1:i + 1 + h]]
     if len(rows) != h:
         raise InputError(f"map: expected {h} rows, got {len(rows)}", source)
-    cells = np.zeros((h, w), dtype=np.uint8)
-    for r, row in enumerate(rows):
+    for r, row in enumerate(rows):   # before allocating: a header's huge width is refused here
         if len(row) != w:
             raise InputError(f"line {i + 2 + r}: expected {w} symbols, got {len(row)}", source)
+    cells = np.zeros((h, w), dtype=np.uint8)
+    for r, row in enumerate(rows):
         for c, ch in enumerate(row):
             if ch in MOVINGAI_OCCUPIED:
                 cells[r, c] = OCCUPIED
             elif ch not in MOVINGAI_FREE:
-                raise InputError(f"line {i + 2 + r}, column {c + 1}: unknown symbol {ch!r} "
+                raise InputError(f"line {i + 2 + r}, column {c + 1}: unknown symbol {shown(ch)} "
                                  f"(occupied: @ O T W; free: . G S)", source)
     image = np.where(cells == OCCUPIED, 0, 254).astype(np.uint8)
     return OccupancyGrid(cells=cells, resolution=resolution, origin=(0.0, 0.0), image=image, source=source)

@@ -116,6 +116,11 @@ class RegionMap:
     raster
         For a map from an occupancy grid ([spec §8]): the :class:`~ltlplan.world.maps.RasterMap` that
         re-checks collisions against the pixels; None otherwise.
+    initial_heading
+        A car-like robot's heading at x0 ([spec §9]), or None.
+    unused_labels
+        Propositions the scenario declares that no region carries (a map's zone or mask left with no
+        area, [spec §8]); they are in :attr:`propositions` and hold at no point.
     """
 
     bounds: np.ndarray
@@ -128,6 +133,9 @@ class RegionMap:
     raster: RasterMap | None = field(default=None, compare=False)
     # A car-like robot's heading at x0, the optional third entry of ``initial`` ([spec §9]).
     initial_heading: float | None = field(default=None, compare=False)
+    # Propositions the scenario declares that no region carries (on a map, a zone or mask whose area
+    # walls and higher layers took entirely): formulas may use them, and they hold nowhere ([spec §4, §8]).
+    unused_labels: frozenset[str] = frozenset()
 
     @property
     def dim(self) -> int:
@@ -140,8 +148,8 @@ class RegionMap:
 
     @property
     def propositions(self) -> tuple[str, ...]:
-        """All atomic propositions AP: every region label and the free label, sorted."""
-        props = {self.free_label}
+        """All atomic propositions AP: every region label, the free label and ``unused_labels``, sorted."""
+        props = {self.free_label} | set(self.unused_labels)
         for region in self.regions:
             props |= region.labels
         return tuple(sorted(props))

@@ -4,6 +4,14 @@ A scenario is a YAML or JSON mapping with the keys ``name`` (optional), ``bounds
 ``free_label`` (optional) and ``regions``; see ``docs/scenarios.md``. Everything a user can get wrong is
 refused with one :class:`~ltlplan.errors.InputError` whose message names the file and the entry, e.g.
 ``fig.yaml: regions[2] (R3) overlaps regions[0] (R1)``.
+
+It is also the one reader of text input files for the whole package: :func:`read_text_file` (regular files
+of at most 64 MiB only, so a FIFO or ``/dev/zero`` is refused instead of read for ever) and the one YAML
+loader (:func:`load_yaml_text`: YAML 1.2 numbers such as ``1e-1`` as ROS's yaml-cpp reads them, duplicate
+and non-scalar keys refused, nesting bounded), which map YAMLs ([spec §8]) use too, and :func:`number`,
+the one check of a numeric entry (text, booleans and integers beyond a float's range are refused). The
+module is longer than 500 lines because those input rules and the scenario's validation belong together:
+every message names the file and the entry in the same way; over a third of its lines are docstrings.
 """
 
 from __future__ import annotations
@@ -13,6 +21,7 @@ import json
 import math
 import os
 import re
+import stat
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -38,8 +47,10 @@ REQUIRED_TOP_KEYS = ("bounds", "initial", "regions")
 # A scenario on an occupancy-grid map ([spec §8]): D is the map's extent, zones are optional.
 MAP_KEYS = ("map", "map_resolution", "unknown", "robot_radius", "obstacle_label", "masks")
 REGION_KEYS = ("name", "labels", "polygon", "box", "holes")
-# A float literal as YAML 1.1 fails to read it ("1e-3" has no dot, so PyYAML keeps it a string).
-_NUMBER_TEXT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
+# Largest scenario or map YAML/JSON text read: real ones are kilobytes; more is a wrong file (or a device).
+MAX_TEXT_BYTES = 64 * 2**20
+# Deepest nesting of lists and mappings accepted (a scenario needs 4: regions, a polygon, a point, ...).
+MAX_NESTING = 32
 # Largest |coordinate| of D ([spec §1]). Squared distances (OMPL, the PRM radius), areas and the products
 # of the exact simple-edge test stay far from float overflow (1e9² · n ≪ 1.8e308), and 1e9 length units
 # are more than any robot's workspace (in metres, twice the distance to the Moon).
@@ -67,30 +78,56 @@ def proposition_problem(name: Any) -> str | None:
     "'Goal' starts with F, G or X, which Spot reads as a temporal operator ('Goal' means G(oal))"
     """
     if not isinstance(name, str):
-        return f"{name!r} is not a name (expected text matching {PROPOSITION_PATTERN})"
+        return f"{shown(name)} is not a name (expected text matching {PROPOSITION_PATTERN})"
     if not PROPOSITION_RE.match(name):
-        return f"{name!r} is not a valid proposition name (it must match {PROPOSITION_PATTERN})"
+        return f"{shown(name)} is not a valid proposition name (it must match {PROPOSITION_PATTERN})"
     if name.lower() in _SPOT_CONSTANTS:
-        return f"{name!r} is a constant in Spot's LTL syntax"
+        return f"{shown(name)} is a constant in Spot's LTL syntax"
     if name in _SPOT_WORDS:
-        return f"{name!r} is an operator in Spot's LTL syntax"
+        return f"{shown(name)} is an operator in Spot's LTL syntax"
     if name.startswith(_SPOT_PREFIXES):
-        return (f"{name!r} starts with F, G or X, which Spot reads as a temporal operator "
-                f"({name!r} means {name[0]}({name[1:]}))")
+        return (f"{shown(name)} starts with F, G or X, which Spot reads as a temporal operator "
+                f"({shown(name)} means {name[0]}({name[1:]}))")
     return None
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """Safe YAML loader that refuses a key given twice in one mapping (PyYAML keeps the last silently)."""
+    """The one YAML loader of scenario files and map YAMLs ([spec §1, §8]).
+
+    A safe loader that (a) refuses a key given twice in one mapping (PyYAML keeps the last silently),
+    (b) refuses a key that is a list or mapping (PyYAML's own error is a bare TypeError), and (c) reads
+    the YAML 1.2 float forms that YAML 1.1 leaves as text: ``1e-1``, ``1E5``, ``-2e+3`` (no dot), which
+    ROS's yaml-cpp reads as numbers, so a map YAML means here what it means to map_server.
+    """
+
+
+# The YAML 1.1 float resolver of PyYAML, extended by YAML 1.2's core schema: an exponent without a dot
+# ("1e-1") and a sign on the exponent optional. Integers keep their own resolver (it is tried first only for
+# the digits-only forms, which this pattern needs a dot or an exponent to match).
+_YAML_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""", re.X)
+# PyYAML registers resolvers per class on first use; give this loader its own copy with the wider float.
+_UniqueKeyLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:float"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_UniqueKeyLoader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML_FLOAT, list("-+0123456789."))
 
 
 def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False):
     seen: dict[Any, Any] = {}
     for key_node, _ in node.value:
+        if not isinstance(key_node, yaml.ScalarNode):
+            raise yaml.constructor.ConstructorError(
+                None, None, "a mapping key must be a plain value (text or a number), not a list or mapping",
+                key_node.start_mark)
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
             raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} appears twice in one mapping", key_node.start_mark)
+                None, None, f"key {shown(key)} appears twice in one mapping", key_node.start_mark)
         seen[key] = True
     return loader.construct_mapping(node, deep=deep)
 
@@ -102,9 +139,112 @@ def _unique_json_object(pairs: list[tuple[str, Any]]) -> dict:
     out: dict[str, Any] = {}
     for key, value in pairs:
         if key in out:
-            raise ValueError(f"key {key!r} appears twice in one object")
+            raise ValueError(f"key {shown(key)} appears twice in one object")
         out[key] = value
     return out
+
+
+def _check_depth(data: Any, source: str) -> None:
+    """Refuse lists and mappings nested deeper than MAX_NESTING (walked without recursion)."""
+    stack = [(data, 0)]
+    while stack:
+        value, depth = stack.pop()
+        if isinstance(value, dict | list):
+            if depth >= MAX_NESTING:
+                raise InputError(f"lists and mappings are nested more than {MAX_NESTING} deep", source)
+            children = value.values() if isinstance(value, dict) else value
+            stack.extend((child, depth + 1) for child in children)
+
+
+def read_text_file(path: str | os.PathLike, source: str, what: str = "file") -> str:
+    """Read a UTF-8 text input file: a regular file of at most MAX_TEXT_BYTES ([spec §1, §8]).
+
+    A FIFO or a device (``/dev/zero``) would block or never end, so only regular files are read.
+
+    Raises
+    ------
+    InputError
+        Not a regular file, too large, unreadable, or not UTF-8; naming ``source``.
+
+    Examples
+    --------
+    >>> read_text_file("/dev/null", "s.yaml")
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: s.yaml: cannot read file: not a regular file (a character device)
+    """
+    try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"cannot read {what}: not a regular file ({_file_kind(st.st_mode)})", source)
+        if st.st_size > MAX_TEXT_BYTES:
+            raise InputError(f"cannot read {what}: {st.st_size} bytes is more than the limit of "
+                             f"{MAX_TEXT_BYTES // 2**20} MiB for a text input", source)
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_TEXT_BYTES + 1)
+        if len(raw) > MAX_TEXT_BYTES:   # grew since the stat
+            raise InputError(f"cannot read {what}: more than the limit of {MAX_TEXT_BYTES // 2**20} MiB "
+                             "for a text input", source)
+        return raw.decode("utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read {what}: {exc.strerror or exc}", source) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"cannot read {what}: not UTF-8 text ({exc.reason} at byte {exc.start})",
+                         source) from None
+
+
+def check_regular_file(path: str | os.PathLike, source: str, what: str) -> None:
+    """Refuse an input path that is missing or not a regular file (a FIFO would block, a device never end).
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` and ``what`` (e.g. ``"image file 'a.pgm'"``).
+    """
+    try:
+        st = os.stat(path)
+    except OSError:
+        raise InputError(f"{what} not found (looked for {os.fspath(path)})", source) from None
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{what} is not a regular file ({_file_kind(st.st_mode)})", source)
+
+
+def _file_kind(mode: int) -> str:
+    for test, kind in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR,
+                       "a character device"), (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "not a plain file"
+
+
+def load_yaml_text(text: str, source: str) -> Any:
+    """Parse YAML with the one loader of scenarios and map YAMLs (see ``_UniqueKeyLoader``).
+
+    Raises
+    ------
+    InputError
+        On a syntax error, a key given twice or not a plain value, or nesting deeper than MAX_NESTING.
+
+    Examples
+    --------
+    >>> load_yaml_text("resolution: 1e-1\\norigin: [1E5, -2e+3, 0]", "m.yaml")
+    {'resolution': 0.1, 'origin': [100000.0, -2000.0, 0]}
+    >>> load_yaml_text("x: '1'", "m.yaml")
+    {'x': '1'}
+    """
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 -- a SafeLoader subclass
+    except RecursionError:
+        raise InputError(f"lists and mappings are nested more than {MAX_NESTING} deep", source) from None
+    except ValueError as exc:   # PyYAML's int(): more digits than Python converts (4300)
+        raise InputError(f"YAML value error: {str(exc).split(';')[0]}", source) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise InputError(f"YAML syntax error{where}: {problem}", source) from None
+    _check_depth(data, source)
+    return data
 
 
 def parse_scenario_text(text: str, source: str, fmt: str = "yaml") -> Any:
@@ -117,19 +257,17 @@ def parse_scenario_text(text: str, source: str, fmt: str = "yaml") -> Any:
     """
     if fmt == "json":
         try:
-            return json.loads(text, object_pairs_hook=_unique_json_object)
+            data = json.loads(text, object_pairs_hook=_unique_json_object)
+        except RecursionError:
+            raise InputError(f"lists and objects are nested more than {MAX_NESTING} deep", source) from None
         except json.JSONDecodeError as exc:
             raise InputError(f"JSON syntax error at line {exc.lineno}, column {exc.colno}: {exc.msg}",
                              source) from None
         except ValueError as exc:
             raise InputError(f"JSON error: {exc}", source) from None
-    try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 -- a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise InputError(f"YAML syntax error{where}: {problem}", source) from None
+        _check_depth(data, source)
+        return data
+    return load_yaml_text(text, source)
 
 
 def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
@@ -174,11 +312,7 @@ def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
         builtins = ", ".join(scenarios.available())
         raise InputError(f"cannot read file: no such file (and no built-in scenario of that name; "
                          f"the built-ins are {builtins})", label)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise InputError(f"cannot read file: {reason}", label) from None
+    text = read_text_file(path, label)
     fmt = "json" if path.suffix.lower() == ".json" else "yaml"
     data = parse_scenario_text(text, label, fmt)
     return region_map_from_dict(data, source=label, default_name=path.stem, base_dir=path.parent)
@@ -188,21 +322,59 @@ def load_scenario(source: str | os.PathLike | Mapping | RegionMap) -> RegionMap:
 
 
 def number(value: Any, entry: str, source: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | str):
-        raise InputError(f"{entry}: expected a number, got {value!r}", source)
+    """Return a finite number entry as a float; text (even ``"1"``), booleans and huge integers are refused.
+
+    Examples
+    --------
+    >>> number(2, "bounds[0][1]", "s.yaml")
+    2.0
+    >>> number("1", "bounds[0][1]", "s.yaml")
+    Traceback (most recent call last):
+    ...
+    ltlplan.errors.InputError: s.yaml: bounds[0][1]: expected a number, got '1' (quoted, so text: ...)
+    """
     if isinstance(value, str):
-        if not _NUMBER_TEXT.match(value.strip()):
-            raise InputError(f"{entry}: expected a number, got {value!r}", source)
-        value = float(value)
-    x = float(value)
+        # A quoted number is text in YAML and JSON alike; saying so is the whole fix.
+        hint = " (quoted, so text: write the number without quotes)" if _looks_numeric(value) else ""
+        raise InputError(f"{entry}: expected a number, got {shown(value)}{hint}", source)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"{entry}: expected a number, got {shown(value)}", source)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise InputError(f"{entry}: the number is too large (beyond a float's range, about 1.8e308)",
+                         source) from None
     if not math.isfinite(x):
-        raise InputError(f"{entry}: expected a finite number, got {value!r}", source)
+        raise InputError(f"{entry}: expected a finite number, got {shown(value)}", source)
     return x
+
+
+def _looks_numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (an entry may hold a huge list).
+
+    Examples
+    --------
+    >>> shown("goal1"), shown(list(range(100)), 20), shown(10 ** 5000)
+    ("'goal1'", '[0, 1, 2, 3, 4, 5...', '<int>')
+    """
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):   # ValueError: an int beyond the digits limit of str()
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def _list(value: Any, entry: str, source: str, what: str) -> list:
     if not isinstance(value, list | tuple):
-        raise InputError(f"{entry}: expected {what}, got {value!r}", source)
+        raise InputError(f"{entry}: expected {what}, got {shown(value)}", source)
     return list(value)
 
 
@@ -239,10 +411,11 @@ def _check_keys(data: Mapping, known: tuple[str, ...], required: tuple[str, ...]
     prefix = f"{entry}: " if entry else ""
     for key in data:
         if key not in known:
-            raise InputError(f"{prefix}unknown key {key!r} (known keys: {', '.join(sorted(known))})", source)
+            raise InputError(f"{prefix}unknown key {shown(key)} (known keys: {', '.join(sorted(known))})",
+                             source)
     for key in required:
         if key not in data:
-            raise InputError(f"{prefix}missing key {key!r}", source)
+            raise InputError(f"{prefix}missing key {shown(key)}", source)
 
 
 def _ring(value: Any, entry: str, source: str) -> np.ndarray:
@@ -264,11 +437,11 @@ def _region(data: Any, k: int, dim: int, source: str) -> Region:
     entry = f"regions[{k}]"
     if not isinstance(data, Mapping):
         raise InputError(f"{entry}: expected a mapping with keys name, labels and polygon or box, "
-                         f"got {data!r}", source)
+                         f"got {shown(data)}", source)
     name = data.get("name")
     if "name" in data:
         if not isinstance(name, str) or not name.strip():
-            raise InputError(f"{entry}: name must be non-empty text, got {name!r}", source)
+            raise InputError(f"{entry}: name must be non-empty text, got {shown(name)}", source)
         entry = f"{entry} ({name})"
     _check_keys(data, REGION_KEYS, ("name", "labels"), entry, source)
     labels = _list(data["labels"], f"{entry}: labels", source,
@@ -355,7 +528,7 @@ def region_map_from_dict(data: Any, source: str = "scenario", default_name: str 
         _check_keys(data, TOP_KEYS, REQUIRED_TOP_KEYS, "", source)
     name = data.get("name", default_name)
     if not isinstance(name, str):
-        raise InputError(f"name: expected text, got {name!r}", source)
+        raise InputError(f"name: expected text, got {shown(name)}", source)
     if on_map:
         bounds = np.array([[-MAX_COORDINATE, MAX_COORDINATE]] * 2)   # the map's extent is checked later
     else:
@@ -375,7 +548,7 @@ def region_map_from_dict(data: Any, source: str = "scenario", default_name: str 
     if len(initial) != dim:
         raise InputError(f"initial: has {len(initial)} coordinates but bounds has {dim} rows", source)
     x0 = np.array([number(c, f"initial[{d}]", source) for d, c in enumerate(initial)])
-    if np.any(x0 < bounds[:, 0]) or np.any(x0 > bounds[:, 1]):
+    if not on_map and (np.any(x0 < bounds[:, 0]) or np.any(x0 > bounds[:, 1])):   # maps: checked there
         raise InputError(f"initial: x0 = {x0.tolist()} lies outside the bounds D = {bounds.tolist()}", source)
     free_label = data.get("free_label", "free")
     problem = proposition_problem(free_label)

@@ -222,27 +222,45 @@ class RegionGeometry:
         if count == 0:
             return out
         choice = rng.choice(self.num_regions, size=count, p=weights / weights.sum())
-        for k in np.unique(choice):
-            rows = np.flatnonzero(choice == k)
-            out[rows] = self._inside(int(k), len(rows), rng)
+        free = choice == self.free_index
+        if free.any():
+            out[free] = self._rejection(lambda idx: idx == self.free_index, int(free.sum()), rng)
+        rows = np.flatnonzero(~free)
+        if rows.size:
+            out[rows] = self._inside(choice[rows], rng)
         return out
 
-    def _inside(self, k: int, count: int, rng: np.random.Generator) -> np.ndarray:
-        if k == self.free_index:
-            return self._rejection(lambda idx: idx == k, count, rng)
-        pieces = np.flatnonzero(self.piece_region == k)
-        measure = self.piece_measure[pieces]
-        if measure.sum() <= 0:
+    def _inside(self, regions: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """One point uniform inside each of ``regions`` (indices of regions, not the free one), all at once.
+
+        The piece of region k is drawn with probability ∝ its measure by inverting the cumulative measure
+        of k's pieces (pieces are stored region by region), which is the same law as a draw per region;
+        a region without measure gets a uniform point of D (weaker bias, same support).
+        """
+        count, dim = len(regions), self.region_map.dim
+        measure = np.bincount(self.piece_region, weights=self.piece_measure, minlength=self.num_regions)
+        empty = measure[regions] <= 0
+        if empty.all():
             return self.uniform(count, rng)
-        pick = pieces[rng.choice(len(pieces), size=count, p=measure / measure.sum())]
+        cumulative = np.cumsum(self.piece_measure)
+        first = np.searchsorted(self.piece_region, regions, side="left")
+        last = np.searchsorted(self.piece_region, regions, side="right") - 1
+        below = np.where(first > 0, cumulative[np.maximum(first - 1, 0)], 0.0)
+        target = below + rng.random(count) * measure[regions]
+        # Clipped to k's own pieces, so rounding in the cumulative sum never picks a neighbour's piece.
+        pick = np.clip(np.searchsorted(cumulative, target, side="right"), first, np.maximum(last, first))
+        pick = np.minimum(pick, len(cumulative) - 1)
         data = self.piece_data[pick]
         u = rng.random((count, 2))
         # Box: lo + u (hi − lo). Triangle: fold the unit square onto the unit simplex, then barycentric.
-        box_points = data[:, 0] + rng.random((count, self.region_map.dim)) * (data[:, 1] - data[:, 0])
+        box_points = data[:, 0] + rng.random((count, dim)) * (data[:, 1] - data[:, 0])
         fold = u.sum(axis=1) > 1
         u[fold] = 1 - u[fold]
         tri_points = data[:, 0] + u[:, :1] * (data[:, 1] - data[:, 0]) + u[:, 1:] * (data[:, 2] - data[:, 0])
-        return np.where((self.piece_kind[pick] == 0)[:, None], box_points, tri_points)
+        points = np.where((self.piece_kind[pick] == 0)[:, None], box_points, tri_points)
+        if empty.any():
+            points[empty] = self.uniform(int(empty.sum()), rng)
+        return points
 
     def _rejection(self, accept: Callable[[np.ndarray], np.ndarray], count: int,
                    rng: np.random.Generator) -> np.ndarray:
@@ -365,7 +383,8 @@ class RegionGeometry:
         for _ in range(_REJECTION_ROUNDS):
             if need <= 0:
                 break
-            trials = max(64 * need, 512)
+            # About 1 % of trials pass in the benchmark maps; no floor, so a small share costs little.
+            trials = 64 * need
             first = self.in_regions(weights, trials, rng)
             second = first + rng.standard_normal(first.shape) * (radius / 2)
             inside = np.all((second >= bounds[:, 0]) & (second <= bounds[:, 1]), axis=1)

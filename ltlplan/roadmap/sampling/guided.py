@@ -129,6 +129,11 @@ class GuidedSampler:
         Mixture weights before adaptation; ``shares.uniform`` is also the floor of the uniform share.
     adaptive
         Adapt the shares to what each component achieved in the previous batches (see :meth:`rates`).
+    cache
+        A dict the caller keeps between samplers on the same map: the region geometry and the lattice lead
+        (the one-off work, a few milliseconds) are stored there and reused when the map (the same
+        object), the automaton's transitions on its labels, initial and accepting states and r are the
+        same. None: computed afresh.
 
     Attributes
     ----------
@@ -153,6 +158,7 @@ class GuidedSampler:
     radius: float
     shares: GuidanceShares = field(default_factory=GuidanceShares)
     adaptive: bool = True
+    cache: dict | None = field(default=None, repr=False)
     geometry: RegionGeometry = field(init=False, repr=False)
     guide: AutomatonGuide = field(init=False, repr=False)
     lattice: LatticeLead | None = field(init=False, repr=False)
@@ -168,9 +174,22 @@ class GuidedSampler:
         if isinstance(self.radius, bool) or not (self.radius > 0 and math.isfinite(self.radius)):
             raise InputError(f"must be a positive number, got {self.radius!r}", source="radius")
         self.__name__ = "guided"  # the name the roadmap's stats record for this sampler
-        self.geometry = RegionGeometry.from_region_map(self.region_map)
         self.guide = AutomatonGuide.build(self.automaton, self.region_map.region_labels)
-        self.lattice = LatticeLead.build(self.region_map, self.guide, self.radius)
+        # The geometry and the lattice lead are functions of the map, of the automaton's transitions on the
+        # map's labels (the guide's table), its initial and accepting states, and of r alone: a caller
+        # that plans many times on one map (a sweep over seeds) keeps them in ``cache``. The key holds
+        # all of those by value except the map, which is held by identity (and kept alive, so that its
+        # id cannot be reused while the entry exists).
+        key = (id(self.region_map), float(self.radius), self.guide.region_table.tobytes(),
+               int(self.automaton.initial), np.asarray(self.automaton.accepting).tobytes())
+        hit = self.cache.get(key) if self.cache is not None else None
+        if hit is not None and hit[0] is self.region_map:
+            self.geometry, self.lattice = hit[1], hit[2]
+        else:
+            self.geometry = RegionGeometry.from_region_map(self.region_map)
+            self.lattice = LatticeLead.build(self.region_map, self.guide, self.radius)
+            if self.cache is not None:
+                self.cache[key] = (self.region_map, self.geometry, self.lattice)
         self.counts = np.zeros(len(_COMPONENTS), dtype=np.int64)
         self.hits = np.zeros(len(_COMPONENTS))
         self.draws = np.zeros(len(_COMPONENTS))
@@ -362,12 +381,10 @@ COMPONENTS = _COMPONENTS
 """Names of the guided sampler's mixture components, in the order of :class:`GuidanceShares`."""
 
 
-
 def _automaton_for(region_map: RegionMap, formula: str | BuchiAutomaton) -> BuchiAutomaton:
     if isinstance(formula, BuchiAutomaton):
         return formula
     return buchi_automaton(formula, region_map.propositions)
-
 
 
 def _check_positive_int(value: object, name: str) -> int:
@@ -377,9 +394,9 @@ def _check_positive_int(value: object, name: str) -> int:
 
 
 def guided_roadmap(region_map: RegionMap, formula: str | BuchiAutomaton, samples: int, radius: float, *,
-                   seed: int = 0, shares: GuidanceShares | None = None, first: int = 10,
-                   growth: float = 1.5, robot: Any = "point",
-                   turning_radius: float | None = None) -> TransitionSystem:
+                   seed: int = 0, shares: GuidanceShares | None = None, first: int | None = None,
+                   growth: float = 3.0, robot: Any = "point",
+                   turning_radius: float | None = None, cache: dict | None = None) -> TransitionSystem:
     """Build the roadmap of [PPFM §4.1–4.2] with ``samples`` guided samples ([PPFM §4.1.1, §4.3]).
 
     The roadmap is grown in the batches of :func:`batch_schedule`; before each batch a
@@ -403,7 +420,16 @@ def guided_roadmap(region_map: RegionMap, formula: str | BuchiAutomaton, samples
     shares
         Mixture weights of the guided sampler.
     first, growth
-        Size of the first batch and growth factor of the following ones.
+        Size of the first batch (None: a quarter of ``samples``, at least 10) and growth factor of the
+        following ones. The defaults give two batches, m/4 then 3m/4: one product read, one adapted
+        batch. Each batch costs a product read, a mixture draw and a fixed share of the roadmap
+        builder's work, and on the benchmarks ([PPFM §4.1.1]; ``docs/guided_sampling.md``) more,
+        smaller batches bought no fewer samples at 90 % success, only more seconds.
+    robot, turning_radius
+        The robot model ([spec §9]); the builder gives the sampled positions headings.
+    cache
+        A dict kept by the caller across calls on the same map (see :class:`GuidedSampler`): the one-off
+        geometry and lattice lead are reused. The roadmap is the same with or without it.
 
     Returns
     -------
@@ -424,18 +450,27 @@ def guided_roadmap(region_map: RegionMap, formula: str | BuchiAutomaton, samples
         raise InputError(f"must be a non-negative integer, got {samples!r}", source="samples")
     samples = int(samples)
     automaton = _automaton_for(region_map, formula)
-    sampler = GuidedSampler(region_map, automaton, radius, shares or GuidanceShares())
+    sampler = GuidedSampler(region_map, automaton, radius, shares or GuidanceShares(), cache=cache)
     # A car-like robot ([spec §9]): the builder gives the sampled positions headings (MotionModel.lift).
     with RoadmapBuilder(region_map, radius, seed=seed, sampler=sampler, robot=robot,
                         turning_radius=turning_radius) as builder:
         ts = builder.transition_system()
-        for size in batch_schedule(samples, first=first, growth=growth):
-            sampler.observe(ts)
+        schedule = batch_schedule(samples, first=max(10, samples // 4) if first is None else first,
+                                  growth=growth)
+        for index, size in enumerate(schedule):
+            if sampler.observe(ts).found:
+                # An accepting lasso exists and stays: the guidance has done its work, and what is left
+                # of m only improves the lasso's cost. One uniform batch does that at the cost of uniform
+                # sampling, with no more product reads (the uniform share only grows: [PPFM §4.3] holds).
+                rest = sum(schedule[index:])
+                builder.add_samples(rest, "uniform")
+                sampler.counts[0] += rest
+                ts = builder.transition_system()
+                break
             builder.add_samples(size)
             ts = builder.transition_system()
     ts.stats["guided_components"] = dict(zip(COMPONENTS, sampler.counts.tolist(), strict=True))
     return ts
-
 
 
 def batch_schedule(samples: int, *, first: int = 10, growth: float = 1.5, rounds: int = 12) -> list[int]:

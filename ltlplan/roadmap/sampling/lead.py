@@ -40,6 +40,11 @@ _LATTICE_MAX_CELLS = 4096
 # Candidate accepting states whose shortest cycle is measured when choosing the abstract lasso.
 _LEAD_CANDIDATES = 8
 _NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker
+# Offset of the lattice points from the cell centres, in cells: small, and irrational ratios so that it
+# is on no round coordinate (see LatticeLead._lead_on).
+_LATTICE_NUDGE = 1e-4 * (np.sqrt([2.0, 3.0, 5.0, 7.0, 11.0, 13.0]) - 1.0)
+# Up to this many regions, lattice edges clear of every region's bounding box skip the simple-edge rule.
+_PREFILTER_MAX_REGIONS = 64
 
 
 def _bfs_distance(adjacency: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -149,6 +154,31 @@ def _walk_back(pred: np.ndarray, target: int) -> list[int]:
     return path[::-1]
 
 
+def _lattice_edges(region_map: RegionMap, points: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(E,) bool: which lattice edges are simple edges ([PPFM §4.1.3]), the rule asked only where needed.
+
+    An edge whose bounding box meets no region's bounding box (closed boxes, so touching counts as
+    meeting) lies in open free space, ends included, and is simple by the rule itself ([spec §2]: a
+    segment that meets no boundary is simple when its ends lie in one region). Every other edge is decided
+    by :meth:`~ltlplan.world.regions.RegionMap.simple_edges`. Most lattice edges are of the first kind,
+    so the answer is the rule's at a fraction of its cost. Maps with many regions (occupancy grids) ask
+    the rule about every edge, which needs no (edges × regions) table.
+    """
+    a, b = points[edges[:, 0]], points[edges[:, 1]]
+    ask = np.ones(len(edges), dtype=bool)
+    regions = region_map.regions
+    if 0 < len(regions) <= _PREFILTER_MAX_REGIONS:
+        boxes = np.array([np.asarray(r.bbox, dtype=float) for r in regions]).reshape(len(regions), -1, 2)
+        lo, hi = np.minimum(a, b)[:, None, :], np.maximum(a, b)[:, None, :]
+        ask = np.all((lo <= boxes[None, :, :, 1]) & (hi >= boxes[None, :, :, 0]), axis=2).any(axis=1)
+    elif not regions:
+        ask[:] = False  # no regions: every segment of D is simple
+    ok = ~ask
+    if ask.any():
+        ok[ask] = np.asarray(region_map.simple_edges(a[ask], b[ask]), dtype=bool)
+    return ok
+
+
 @dataclass(frozen=True, eq=False)
 class LatticeLead:
     """The *lead* of Bhatia, Kavraki and Vardi (2010) on a lattice abstraction of the map ([PPFM §4.3]).
@@ -227,7 +257,12 @@ class LatticeLead:
         low = bounds[:, 0]
         cell = (bounds[:, 1] - low) / shape
         index = np.indices(tuple(shape)).reshape(dim, -1).T  # C order, like np.ravel_multi_index
-        centres = low + (index + 0.5) * cell
+        # The lattice's points sit a hair off the cell centres: maps put region boundaries on round
+        # coordinates, and a lattice segment running exactly along a boundary or through a corner is
+        # one the simple-edge rule must settle in exact arithmetic (about 1 ms each, most of the lead's
+        # cost on fig1). Off by 1e-4 of a cell, no segment is within rounding distance of a boundary
+        # unless a boundary lies there at random, and the lead is only a guide.
+        centres = low + (index + 0.5 + _LATTICE_NUDGE[:dim]) * cell  # what centres() gives
         n = len(centres)
         region = np.asarray(region_map.region_index(centres), dtype=np.int64)
         strides = np.array([int(np.prod(shape[a + 1:])) for a in range(dim)], dtype=np.int64)
@@ -235,7 +270,7 @@ class LatticeLead:
                            np.flatnonzero(index[:, a] < shape[a] - 1) + strides[a]], axis=1)
                  for a in range(dim)]
         edges = np.concatenate(pairs)
-        ok = np.asarray(region_map.simple_edges(centres[edges[:, 0]], centres[edges[:, 1]]), dtype=bool)
+        ok = _lattice_edges(region_map, centres, edges)
         edges = edges[ok]
         # Entering a cell costs 1 plus 2 per missing lattice neighbour (a wall, a region boundary that
         # cannot be crossed, the boundary of D): the lead keeps off walls, where half of every sample
@@ -296,9 +331,10 @@ class LatticeLead:
         return self._cell_index(np.atleast_2d(points), self.low, self.cell, self.shape)
 
     def centres(self, cells: np.ndarray) -> np.ndarray:
-        """(M, n) centres of the given flat cell indices."""
+        """(M, n) lattice points of the given flat cell indices: the cell centres, off by 1e-4 of a cell
+        (:data:`_LATTICE_NUDGE`), the points whose labels and edges the lattice product was built from."""
         idx = np.stack(np.unravel_index(np.asarray(cells, dtype=np.int64), tuple(self.shape)), axis=1)
-        return self.low + (idx + 0.5) * self.cell
+        return self.low + (idx + 0.5 + _LATTICE_NUDGE[:len(self.shape)]) * self.cell
 
     def gaps(self, points: np.ndarray, reached: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
         """Cells where the reached product stops following the lead, with sampling weights.

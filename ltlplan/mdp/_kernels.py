@@ -1,0 +1,516 @@
+"""Compiled loops of the MDP solvers: reverse graph, Prob0, Prob1E and its policy, MEC rounds, products.
+
+The module is a little over 500 lines because it holds every compiled loop of the three modules it
+serves, so that one lazy import brings them all.
+
+These are the graph loops of :mod:`ltlplan.mdp.reachability` (Q^no, Q^yes and the almost-sure policy),
+:mod:`ltlplan.mdp.end_components` (the rounds of the MEC fixpoint, the attractor inside accepting end
+components) and :mod:`ltlplan.mdp.product` (the reachable product and its transitions), compiled with
+numba: imported lazily, so ``import ltlplan`` stays light, and ``cache=True`` keeps the machine code
+between runs (the first run after an install compiles, a few seconds; later processes load it, about
+0.4 s with numba's import). Each is one pass, or a worklist, over the CSR entries; the only arrays per
+entry are the reverse graph's row numbers and a likely-outcome flag (5 bytes per transition), where the
+numpy/scipy formulation needed several 8-byte arrays per transition and a fresh search graph per round.
+The strongly connected components stay with scipy (its iterative Pearce algorithm in C beat a compiled
+Tarjan here by 4x on the cache misses of a deep search).
+
+Why the results are right (the same fixpoints as [PPFM §5.2], in the textbook form):
+
+* :func:`prob0`: a state can reach the target with positive probability under some policy iff it is a target
+  or has a choice with an entry into a state that can, and is not an (absorbing) avoid state. Backward
+  breadth-first search from the targets over the reverse graph computes exactly that least fixpoint.
+* :func:`prob1`: Prob1E, ``νX. μY. target ∪ {s : ∃a. post(s, a) ⊆ X ∧ post(s, a) ∩ Y ≠ ∅}``. A choice is
+  *alive* while its state is in X and all its successors are; ``open_rows[s]`` counts the alive choices of
+  s. Removing a state from X kills every choice into it (the reverse graph lists them), and a non-target
+  state left with no alive choice cannot be in the greatest fixpoint, so it is removed too (a worklist:
+  each state is removed once, each reverse entry looked at once per removal). Then the inner least
+  fixpoint μY is one backward search from the targets over alive choices (:func:`ranked_search`); states
+  of X it does not reach leave X and the cascade resumes. When the search reaches all of X, X is the
+  fixpoint: every state of X has an alive choice (so post ⊆ X) with an entry into the search tree.
+* The almost-sure policy inside Q^yes: the last search ranks the final alive choices in two layers of
+  breadth-first search (likely outcomes, probability ≥ 1/2, first; then all outcomes, ranked after all
+  likely layers), so every non-target state of X has a rank one above a state it can move to by an alive
+  choice. Each state takes the alive choice
+  with the largest probability of moving to a strictly lower rank, which is positive; the chain stays in X
+  and from every state has a positive-probability path down the ranks to a target (rank 0), so it reaches
+  the target with probability 1.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def row_states(row_start, out):  # pragma: no cover - compiled
+    """Fill ``out`` (R,) with the state owning each row."""
+    for s in range(row_start.size - 1):
+        for r in range(row_start[s], row_start[s + 1]):
+            out[r] = s
+
+
+@nb.njit(cache=True)
+def reverse_rows(indptr, indices, data, n_states, rev_row, rev_likely):  # pragma: no cover - compiled
+    """The reverse graph: ``rev_row[rev_ptr[t]:rev_ptr[t+1]]`` are the rows with an entry into state t
+    (ascending), ``rev_likely`` whether that entry's probability is at least 1/2; fills both (nnz,) and
+    returns ``rev_ptr`` (S + 1,)."""
+    rev_ptr = np.zeros(n_states + 1, dtype=np.int64)
+    for e in range(indices.size):
+        rev_ptr[indices[e] + 1] += 1
+    for s in range(n_states):
+        rev_ptr[s + 1] += rev_ptr[s]
+    fill = rev_ptr[:-1].copy()
+    for r in range(indptr.size - 1):
+        for e in range(indptr[r], indptr[r + 1]):
+            t = indices[e]
+            rev_row[fill[t]] = r
+            rev_likely[fill[t]] = data[e] >= 0.5
+            fill[t] += 1
+    return rev_ptr
+
+
+@nb.njit(cache=True)
+def prob0(rev_ptr, rev_row, row_state, target, avoid):  # pragma: no cover - compiled
+    """Q^no: the states a backward search from ``target`` never reaches, never passing ``avoid``."""
+    n = target.size
+    reached = target.copy()
+    queue = np.empty(n, dtype=np.int64)
+    tail = 0
+    for s in range(n):
+        if target[s]:
+            queue[tail] = s
+            tail += 1
+    head = 0
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            s = row_state[rev_row[k]]
+            if not reached[s] and not avoid[s]:
+                reached[s] = True
+                queue[tail] = s
+                tail += 1
+    return ~reached
+
+
+@nb.njit(cache=True)
+def ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, inside, seeds, rank, queue,
+                   near):  # pragma: no cover - compiled
+    """Backward search from ``seeds`` (rank 0) over alive rows within ``inside``, ranking by two layers of
+    breadth-first search: first over likely entries only (rank = layer), then over all entries from what
+    the first reached (rank = the first search's deepest layer + distance). Ranks are breadth-first
+    distances, so they do not depend on the order of discovery; the second search's first layer (states
+    one unlikely entry from the first search's set) is collected while the first scans, so every reverse
+    entry of a reached state is looked at once. ``near`` (S,) bool is scratch space, left all False."""
+    tail = 0
+    for s in seeds:
+        rank[s] = 0
+        queue[tail] = s
+        tail += 1
+    head = 0
+    top = 0
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            r = rev_row[k]
+            if not alive[r]:
+                continue
+            s = row_state[r]
+            if rank[s] >= 0 or not inside[s]:
+                continue
+            if rev_likely[k]:
+                rank[s] = rank[t] + 1
+                top = max(top, rank[s])
+                queue[tail] = s
+                tail += 1
+            else:
+                near[s] = True
+    first = tail
+    for s in range(rank.size):
+        if near[s]:
+            near[s] = False
+            if rank[s] < 0:
+                rank[s] = top + 1
+                queue[tail] = s
+                tail += 1
+    head = first
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            r = rev_row[k]
+            if not alive[r]:
+                continue
+            s = row_state[r]
+            if rank[s] >= 0 or not inside[s]:
+                continue
+            rank[s] = rank[t] + 1
+            queue[tail] = s
+            tail += 1
+    return tail
+
+
+@nb.njit(cache=True)
+def progress_choice(indptr, indices, data, row_start, alive, states, rank, choice):  # pragma: no cover
+    """For each of ``states``: the alive row with the largest probability of moving to a strictly lower
+    rank (the first on ties), written to ``choice`` where that probability is positive."""
+    for s in range(row_start.size - 1):
+        if not states[s]:
+            continue
+        best = 0.0
+        for r in range(row_start[s], row_start[s + 1]):
+            if not alive[r]:
+                continue
+            score = 0.0
+            for e in range(indptr[r], indptr[r + 1]):
+                if rank[indices[e]] < rank[s]:
+                    score += data[e]
+            if score > best:
+                best = score
+                choice[s] = r
+
+
+@nb.njit(cache=True)
+def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_state, target,
+          no):  # pragma: no cover - compiled
+    """Prob1E (module docstring). Returns (Q^yes (S,) bool, chosen global row per state (-1: none),
+    outer rounds). ``no`` is Q^no (it contains the avoid states that are not targets)."""
+    n = target.size
+    n_rows = indptr.size - 1
+    X = ~no
+    alive = np.zeros(n_rows, dtype=np.bool_)
+    open_rows = np.zeros(n, dtype=np.int64)
+    for s in range(n):
+        if X[s] and not target[s]:
+            for r in range(row_start[s], row_start[s + 1]):
+                ok = True
+                for e in range(indptr[r], indptr[r + 1]):
+                    if not X[indices[e]]:
+                        ok = False
+                        break
+                if ok:
+                    alive[r] = True
+                    open_rows[s] += 1
+    stack = np.empty(n, dtype=np.int64)
+    depth = 0
+    for s in range(n):
+        if X[s] and not target[s] and open_rows[s] == 0:
+            X[s] = False
+            stack[depth] = s
+            depth += 1
+    seeds = np.flatnonzero(target)
+    queue = np.empty(n, dtype=np.int64)
+    rank = np.full(n, -1, dtype=np.int64)
+    near = np.zeros(n, dtype=np.bool_)
+    outer = 0
+    while True:
+        outer += 1
+        while depth > 0:
+            depth -= 1
+            t = stack[depth]
+            for k in range(rev_ptr[t], rev_ptr[t + 1]):
+                r = rev_row[k]
+                if alive[r]:
+                    alive[r] = False
+                    s = row_state[r]
+                    open_rows[s] -= 1
+                    if open_rows[s] == 0 and X[s] and not target[s]:
+                        X[s] = False
+                        stack[depth] = s
+                        depth += 1
+        # The inner least fixpoint: one search over the alive choices, ranked for the policy below.
+        rank[:] = -1
+        ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, X, seeds, rank, queue, near)
+        for s in range(n):
+            if X[s] and rank[s] < 0:
+                X[s] = False
+                stack[depth] = s
+                depth += 1
+        if depth == 0:
+            break
+    # The last round's ranks are those of the final alive choices.
+    choice = np.full(n, -1, dtype=np.int64)
+    inner = X & ~target
+    progress_choice(indptr, indices, data, row_start, alive, inner, rank, choice)
+    for s in range(n):
+        if inner[s] and choice[s] < 0:
+            raise RuntimeError("a Q^yes state without a progressing choice")
+    return X, choice, outer
+
+
+@nb.njit(cache=True)
+def _kill(rows, n_rows, alive, count, row_state, rev_ptr, rev_row, stack, states):  # pragma: no cover
+    """Drop the choices ``rows[:n_rows]`` and, transitively, every alive choice into a state left without
+    an alive choice (such a state is in no end component). With no rows given, start from the ``states``
+    that have no alive choice."""
+    depth = 0
+    if n_rows == 0:
+        for s in range(count.size):
+            if states[s] and count[s] == 0:
+                stack[depth] = s
+                depth += 1
+    for i in range(n_rows):
+        r = rows[i]
+        if alive[r]:
+            alive[r] = False
+            s = row_state[r]
+            count[s] -= 1
+            if count[s] == 0:
+                stack[depth] = s
+                depth += 1
+    while depth > 0:
+        depth -= 1
+        t = stack[depth]
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            r = rev_row[k]
+            if alive[r]:
+                alive[r] = False
+                s = row_state[r]
+                count[s] -= 1
+                if count[s] == 0:
+                    stack[depth] = s
+                    depth += 1
+
+
+@nb.njit(cache=True)
+def mec_start(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, states,
+              choices):  # pragma: no cover - compiled
+    """The choices an end component of the sub-MDP on ``states`` may use at first: allowed, of a state
+    inside, every successor inside; then, transitively, none into a state left without one. Returns
+    (alive (R,) bool, count (N,) alive choices per state)."""
+    n = row_start.size - 1
+    n_rows = indptr.size - 1
+    alive = np.zeros(n_rows, dtype=np.bool_)
+    count = np.zeros(n, dtype=np.int64)
+    for s in range(n):
+        if not states[s]:
+            continue
+        for r in range(row_start[s], row_start[s + 1]):
+            if not choices[r]:
+                continue
+            ok = True
+            for e in range(indptr[r], indptr[r + 1]):
+                if not states[indices[e]]:
+                    ok = False
+                    break
+            if ok:
+                alive[r] = True
+                count[s] += 1
+    rows = np.empty(0, dtype=np.int64)
+    stack = np.empty(n, dtype=np.int64)
+    _kill(rows, 0, alive, count, row_state, rev_ptr, rev_row, stack, states)
+    return alive, count
+
+
+@nb.njit(cache=True)
+def mec_graph(indptr, indices, row_start, alive, count, g_indptr, g_indices):  # pragma: no cover
+    """The state graph of the alive choices (``s -> t`` once per pair), into ``g_indptr`` (N + 1,) and
+    ``g_indices`` (at least the alive entries); returns the number of edges."""
+    n = row_start.size - 1
+    stamp = np.full(n, -1, dtype=np.int64)
+    m = 0
+    g_indptr[0] = 0
+    for s in range(n):
+        if count[s] > 0:
+            for r in range(row_start[s], row_start[s + 1]):
+                if alive[r]:
+                    for e in range(indptr[r], indptr[r + 1]):
+                        t = indices[e]
+                        if stamp[t] != s:
+                            stamp[t] = s
+                            g_indices[m] = t
+                            m += 1
+        g_indptr[s + 1] = m
+    return m
+
+
+@nb.njit(cache=True)
+def mec_round(indptr, indices, row_start, rev_ptr, rev_row, row_state, alive, count, scc, n_scc, required,
+              use_required, component, stays, found):  # pragma: no cover - compiled
+    """One round of the MEC fixpoint given the SCCs ``scc`` of :func:`mec_graph`'s graph: drop the
+    choices that leave their SCC (all of an SCC without a required state), settle the SCCs that lose none
+    (numbered from ``found``), and drop, transitively, the choices into states left without one. Returns
+    (MECs found so far, whether any state is left)."""
+    n = row_start.size - 1
+    wanted = np.zeros(n_scc, dtype=np.bool_)
+    if use_required:
+        for s in range(n):
+            if count[s] > 0 and required[s]:
+                wanted[scc[s]] = True
+    else:
+        wanted[:] = True
+    broken = ~wanted
+    doomed = np.empty(indptr.size - 1, dtype=np.int64)
+    n_doomed = 0
+    for s in range(n):
+        if count[s] == 0:
+            continue
+        c = scc[s]
+        for r in range(row_start[s], row_start[s + 1]):
+            if not alive[r]:
+                continue
+            leaves = not wanted[c]
+            if not leaves:
+                for e in range(indptr[r], indptr[r + 1]):
+                    if scc[indices[e]] != c:
+                        leaves = True
+                        break
+            if leaves:
+                doomed[n_doomed] = r
+                n_doomed += 1
+                broken[c] = True
+    # An SCC that loses no choice is a MEC (every MEC lies inside one SCC of every round): settle it.
+    number = np.full(n_scc, -1, dtype=np.int64)
+    for s in range(n):
+        if count[s] > 0 and not broken[scc[s]]:
+            c = scc[s]
+            if number[c] < 0:
+                number[c] = found
+                found += 1
+            component[s] = number[c]
+            for r in range(row_start[s], row_start[s + 1]):
+                if alive[r]:
+                    stays[r] = True
+                    alive[r] = False
+            count[s] = 0
+    stack = np.empty(n, dtype=np.int64)
+    _kill(doomed, n_doomed, alive, count, row_state, rev_ptr, rev_row, stack, count >= 0)
+    left = False
+    for s in range(n):
+        if count[s] > 0:
+            left = True
+            break
+    return found, left
+
+
+@nb.njit(cache=True)
+def product_search(indptr, indices, num_actions, label_index, successors, start_memory,
+                   num_memory):  # pragma: no cover - compiled
+    """The (cell, memory) pairs reachable from every cell's start pair, as an (S·Q,) bool mask indexed
+    ``cell * Q + memory``: a breadth-first search over the MDP's entries (the automaton being
+    deterministic, a product successor is fixed by the successor cell)."""
+    n_cells = label_index.size
+    seen = np.zeros(n_cells * num_memory, dtype=np.bool_)
+    queue = np.empty(n_cells * num_memory, dtype=np.int64)
+    tail = 0
+    for c in range(n_cells):
+        pair = c * num_memory + start_memory[c]
+        if not seen[pair]:
+            seen[pair] = True
+            queue[tail] = pair
+            tail += 1
+    head = 0
+    while head < tail:
+        pair = queue[head]
+        head += 1
+        c = pair // num_memory
+        q = pair - c * num_memory
+        for r in range(c * num_actions, (c + 1) * num_actions):
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                nxt = t * num_memory + successors[label_index[t], q]
+                if not seen[nxt]:
+                    seen[nxt] = True
+                    queue[tail] = nxt
+                    tail += 1
+    return seen
+
+
+@nb.njit(cache=True)
+def product_transitions(indptr, indices, data, num_actions, label_index, successors, cell, memory,
+                        flat_index, num_memory, out_indptr, out_indices, out_data):  # pragma: no cover
+    """Fill the product's CSR arrays: row ``i·A + a`` of product state ``i = (cell, memory)`` is row
+    ``cell·A + a`` of the MDP with each successor cell ``t`` replaced by ``(t, δ(memory, K(t)))``."""
+    k = 0
+    out_indptr[0] = 0
+    for i in range(cell.size):
+        c = cell[i]
+        q = memory[i]
+        for a in range(num_actions):
+            r = c * num_actions + a
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                out_indices[k] = flat_index[t * num_memory + successors[label_index[t], q]]
+                out_data[k] = data[e]
+                k += 1
+            out_indptr[i * num_actions + a + 1] = k
+
+
+@nb.njit(cache=True)
+def attractor_choice(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, stays, goals,
+                     accepted):  # pragma: no cover - compiled
+    """Layers of a backward search from ``goals`` over the ``stays`` rows, and for each ``accepted`` state
+    the staying row (offset in its group) that is *good* (on a goal, or with a successor one layer closer)
+    with the least expected next layer, the first on ties; -1 where none."""
+    n = row_start.size - 1
+    dist = np.full(n, -1, dtype=np.int64)
+    queue = np.empty(n, dtype=np.int64)
+    tail = 0
+    for s in range(n):
+        if goals[s]:
+            dist[s] = 0
+            queue[tail] = s
+            tail += 1
+    head = 0
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            r = rev_row[k]
+            if stays[r]:
+                s = row_state[r]
+                if dist[s] < 0:
+                    dist[s] = dist[t] + 1
+                    queue[tail] = s
+                    tail += 1
+    choice = np.full(n, -1, dtype=np.int64)
+    for s in range(n):
+        if not accepted[s]:
+            continue
+        best = np.inf
+        for r in range(row_start[s], row_start[s + 1]):
+            if not stays[r]:
+                continue
+            good = dist[s] == 0
+            score = 0.0
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                score += data[e] * max(dist[t], 0)
+                if dist[t] == dist[s] - 1:
+                    good = True
+            if good and score < best:
+                best = score
+                choice[s] = r - row_start[s]
+    return dist, choice
+
+
+@nb.njit(cache=True)
+def check_rows(indptr, data):  # pragma: no cover - compiled
+    """One pass over a CSR matrix's rows without temporaries: (whether an entry is negative or not
+    finite, whether one is 0, the first row without entries or -1, the row whose sum is farthest from 1
+    and that sum). Each row is summed in order from 0, as scipy's matrix-vector product does."""
+    bad = False
+    zero = False
+    empty = -1
+    worst = -1
+    worst_sum = 1.0
+    worst_gap = -1.0
+    for r in range(indptr.size - 1):
+        if indptr[r + 1] == indptr[r] and empty < 0:
+            empty = r
+        total = 0.0
+        for e in range(indptr[r], indptr[r + 1]):
+            v = data[e]
+            if not (v >= 0.0) or not np.isfinite(v):
+                bad = True
+            elif v == 0.0:
+                zero = True
+            total += v
+        gap = abs(total - 1.0)
+        if gap > worst_gap:
+            worst_gap = gap
+            worst = r
+            worst_sum = total
+    return bad, zero, empty, worst, worst_sum
