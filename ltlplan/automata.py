@@ -166,7 +166,44 @@ def _enabled(conds: list[Any], cubes: list[Any]) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class BuchiAutomaton:
+class _SpotAutomaton:
+    """What the Büchi and the parity automaton share: the fields read off the Spot automaton (attributes
+    as documented in :class:`BuchiAutomaton`), its guards evaluated per label set, and its drawing."""
+
+    formula: str
+    propositions: tuple[str, ...]
+    num_states: int
+    initial: int
+    hoa: str
+    _aut: Any = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
+
+    def _enabled_edges(self, label_sets: Sequence[frozenset[str]]
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(label set, source, destination) of every edge enabled reading each of ``label_sets``."""
+        src, dst, conds = _edge_table(self._aut)
+        li, m = np.nonzero(_enabled(conds, _label_cubes(self._aut, label_sets)))
+        return li, src[m], dst[m]
+
+    def to_dot(self) -> str:
+        """Graphviz text of the automaton, as Spot draws it.
+
+        Examples
+        --------
+        >>> buchi_automaton("F a").to_dot().startswith("digraph")
+        True
+        """
+        return str(self._aut.to_str("dot"))
+
+
+def _spot_fields(text: str, aut: spot.twa_graph) -> dict[str, Any]:
+    """The fields both automaton classes read off the Spot automaton ``aut`` of formula ``text``."""
+    return {"formula": text, "propositions": tuple(sorted(str(p) for p in aut.ap())),
+            "num_states": aut.num_states(), "initial": aut.get_init_state_number(),
+            "hoa": aut.to_str("hoa"), "_aut": aut}
+
+
+@dataclass(frozen=True, eq=False)
+class BuchiAutomaton(_SpotAutomaton):
     """State-based Büchi automaton B of ``formula`` ([spec §4]), as arrays.
 
     Attributes
@@ -191,15 +228,9 @@ class BuchiAutomaton:
     (2, 0, [True, False], ('a',))
     """
 
-    formula: str
-    propositions: tuple[str, ...]
-    num_states: int
-    initial: int
     accepting: np.ndarray
     edge_src: np.ndarray
     edge_dst: np.ndarray
-    hoa: str
-    _aut: Any = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
 
     def transitions_for(self, label_sets: Sequence[frozenset[str]]) -> np.ndarray:
         """Return the (L, Q, Q) bool table ``[l, q, q2]``: q → q2 is enabled reading label set l.
@@ -223,22 +254,10 @@ class BuchiAutomaton:
         >>> aut.transitions_for([frozenset(), frozenset({"a"})]).astype(int).tolist()
         [[[0, 1], [0, 1]], [[1, 0], [1, 0]]]
         """
-        _, _, conds = _edge_table(self._aut)
-        enabled = _enabled(conds, _label_cubes(self._aut, label_sets))
         table = np.zeros((len(label_sets), self.num_states, self.num_states), dtype=bool)
-        li, m = np.nonzero(enabled)
-        table[li, self.edge_src[m], self.edge_dst[m]] = True
+        li, src, dst = self._enabled_edges(label_sets)
+        table[li, src, dst] = True
         return table
-
-    def to_dot(self) -> str:
-        """Graphviz text of the automaton, as Spot draws it.
-
-        Examples
-        --------
-        >>> buchi_automaton("F a").to_dot().startswith("digraph")
-        True
-        """
-        return str(self._aut.to_str("dot"))
 
 
 def buchi_automaton(formula: str, propositions: Sequence[str] | None = None) -> BuchiAutomaton:
@@ -270,21 +289,11 @@ def buchi_automaton(formula: str, propositions: Sequence[str] | None = None) -> 
         aut = spot.sbacc(aut)
     src, dst, _ = _edge_table(aut)
     accepting = np.array([aut.state_is_accepting(s) for s in range(aut.num_states())], dtype=bool)
-    return BuchiAutomaton(
-        formula=text,
-        propositions=tuple(sorted(str(p) for p in aut.ap())),
-        num_states=aut.num_states(),
-        initial=aut.get_init_state_number(),
-        accepting=accepting,
-        edge_src=src,
-        edge_dst=dst,
-        hoa=aut.to_str("hoa"),
-        _aut=aut,
-    )
+    return BuchiAutomaton(accepting=accepting, edge_src=src, edge_dst=dst, **_spot_fields(text, aut))
 
 
 @dataclass(frozen=True, eq=False)
-class ParityAutomaton:
+class ParityAutomaton(_SpotAutomaton):
     """Complete deterministic parity automaton of ``formula``, state-based, "parity min even".
 
     A run is accepting iff the *minimum* priority seen infinitely often is even. Used on MDPs, where the
@@ -304,13 +313,7 @@ class ParityAutomaton:
     (2, 1, [2, 1])
     """
 
-    formula: str
-    propositions: tuple[str, ...]
-    num_states: int
-    initial: int
     priority: np.ndarray
-    hoa: str
-    _aut: Any = field(repr=False, compare=False)  # the Spot automaton; never leaves this module's API
 
     def successors_for(self, label_sets: Sequence[frozenset[str]]) -> np.ndarray:
         """Return the (L, Q) int table: the unique successor of q reading label set l.
@@ -333,24 +336,12 @@ class ParityAutomaton:
         >>> aut.successors_for([frozenset(), frozenset({"a"})]).tolist()
         [[1, 1], [0, 0]]
         """
-        src, dst, conds = _edge_table(self._aut)
-        enabled = _enabled(conds, _label_cubes(self._aut, label_sets))
         table = np.full((len(label_sets), self.num_states), -1, dtype=np.int64)
-        li, m = np.nonzero(enabled)
-        table[li, src[m]] = dst[m]
+        li, src, dst = self._enabled_edges(label_sets)
+        table[li, src] = dst
         if (table < 0).any():  # pragma: no cover - Spot was asked for a complete automaton
             raise RuntimeError("parity automaton is not complete")
         return table
-
-    def to_dot(self) -> str:
-        """Graphviz text of the automaton, as Spot draws it.
-
-        Examples
-        --------
-        >>> buchi_automaton("F a").to_dot().startswith("digraph")
-        True
-        """
-        return str(self._aut.to_str("dot"))
 
 
 def parity_automaton(formula: str, propositions: Sequence[str] | None = None) -> ParityAutomaton:
@@ -387,15 +378,7 @@ def parity_automaton(formula: str, propositions: Sequence[str] | None = None) ->
     for s in range(aut.num_states()):
         colours = list(aut.state_acc_sets(s).sets())
         priority[s] = colours[0] if colours else aut.num_sets()
-    return ParityAutomaton(
-        formula=text,
-        propositions=tuple(sorted(str(p) for p in aut.ap())),
-        num_states=aut.num_states(),
-        initial=aut.get_init_state_number(),
-        priority=priority,
-        hoa=aut.to_str("hoa"),
-        _aut=aut,
-    )
+    return ParityAutomaton(priority=priority, **_spot_fields(text, aut))
 
 
 def _letter(labels: Iterable[str], propositions: Sequence[str]) -> str:

@@ -213,8 +213,10 @@ def test_end_components_without_exit_to_target_are_prob0_and_with_exit_are_solve
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), nx=st.integers(2, 9), ny=st.integers(2, 9),
        density=st.floats(0.0, 0.35),
-       # Slips below ~1e-12 are the known limit of the floating-point certificate (next test).
-       p_intended=st.one_of(st.floats(0.3, 1.0 - 1e-9), st.just(1.0)),
+       # Slips below ~1e-4 can make the policy's expected run length so long (~1e10 steps) that its
+       # linear solve cannot certify 1e-6; the result is then sound with a larger, honestly reported
+       # epsilon (the two tests after this one).
+       p_intended=st.one_of(st.floats(0.3, 1.0 - 1e-4), st.just(1.0)),
        side=st.one_of(st.just(0.0), st.just(1.0), st.floats(0.01, 1.0)),
        method=st.sampled_from(["vi", "lp"]))
 def test_grid_values_equal_storm(seed, nx, ny, density, p_intended, side, method):
@@ -229,6 +231,20 @@ def test_grid_values_equal_storm(seed, nx, ny, density, p_intended, side, method
     assert (r.lower <= ref + 1e-9).all() and (ref <= r.upper + 1e-9).all()
     assert np.array_equal(r.prob1, prob1)
     assert np.array_equal(r.prob0, prob0)
+
+
+def test_long_policy_chains_report_an_honest_epsilon():
+    """Slips of 5e-6 (p_intended = 0.99999): the chosen policy's chain runs ~8e10 expected steps, so the
+    certificate reaches only a few 1e-6. The reported epsilon is what was certified, and it is sound."""
+    rng = np.random.default_rng(1024)
+    p_intended = 0.99999
+    mdp, target, avoid = random_grid(rng, 7, 8, 0.25, p_intended, (1.0 - p_intended) / 2.0)
+    r = max_reachability(mdp.transitions, mdp.row_start, target, avoid=avoid, epsilon=1e-6, method="vi")
+    ref, prob0, prob1 = storm_check(mdp.transitions, mdp.row_start, target, avoid)
+    assert (r.lower <= ref + 1e-9).all() and (ref <= r.upper + 1e-9).all()
+    assert np.max(np.abs(r.values - ref)) <= 2 * r.epsilon + 1e-9
+    assert r.epsilon < 1e-3
+    assert np.array_equal(r.prob1, prob1) and np.array_equal(r.prob0, prob0)
 
 
 def test_slips_below_rounding_report_an_honest_epsilon():

@@ -71,16 +71,23 @@ def reverse_rows(indptr, indices, data, n_states, rev_row, rev_likely):  # pragm
 
 
 @nb.njit(cache=True)
+def _enqueue(mask, queue):  # pragma: no cover - compiled
+    """Write the states where ``mask`` holds to the front of ``queue``, ascending; returns how many."""
+    tail = 0
+    for s in range(mask.size):
+        if mask[s]:
+            queue[tail] = s
+            tail += 1
+    return tail
+
+
+@nb.njit(cache=True)
 def prob0(rev_ptr, rev_row, row_state, target, avoid):  # pragma: no cover - compiled
     """Q^no: the states a backward search from ``target`` never reaches, never passing ``avoid``."""
     n = target.size
     reached = target.copy()
     queue = np.empty(n, dtype=np.int64)
-    tail = 0
-    for s in range(n):
-        if target[s]:
-            queue[tail] = s
-            tail += 1
+    tail = _enqueue(target, queue)
     head = 0
     while head < tail:
         t = queue[head]
@@ -92,6 +99,34 @@ def prob0(rev_ptr, rev_row, row_state, target, avoid):  # pragma: no cover - com
                 queue[tail] = s
                 tail += 1
     return ~reached
+
+
+@nb.njit(cache=True)
+def _backward_layers(rev_ptr, rev_row, rev_likely, row_state, alive, inside, rank, queue, head, tail, near,
+                     likely_only):  # pragma: no cover - compiled
+    """Backward breadth-first search from ``queue[head:tail]`` over the ``alive`` rows into unranked
+    (``rank < 0``) states within ``inside``, ranking each one above the state it was reached from (the
+    layers of :func:`ranked_search` and :func:`attractor_choice`). With ``likely_only`` an unlikely entry
+    only marks its state in ``near``. Returns (tail, deepest rank)."""
+    top = 0
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            r = rev_row[k]
+            if not alive[r]:
+                continue
+            s = row_state[r]
+            if rank[s] >= 0 or not inside[s]:
+                continue
+            if likely_only and not rev_likely[k]:
+                near[s] = True
+            else:
+                rank[s] = rank[t] + 1
+                top = max(top, rank[s])
+                queue[tail] = s
+                tail += 1
+    return tail, top
 
 
 @nb.njit(cache=True)
@@ -108,25 +143,8 @@ def ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, inside, seeds,
         rank[s] = 0
         queue[tail] = s
         tail += 1
-    head = 0
-    top = 0
-    while head < tail:
-        t = queue[head]
-        head += 1
-        for k in range(rev_ptr[t], rev_ptr[t + 1]):
-            r = rev_row[k]
-            if not alive[r]:
-                continue
-            s = row_state[r]
-            if rank[s] >= 0 or not inside[s]:
-                continue
-            if rev_likely[k]:
-                rank[s] = rank[t] + 1
-                top = max(top, rank[s])
-                queue[tail] = s
-                tail += 1
-            else:
-                near[s] = True
+    tail, top = _backward_layers(rev_ptr, rev_row, rev_likely, row_state, alive, inside, rank, queue, 0,
+                                 tail, near, True)
     first = tail
     for s in range(rank.size):
         if near[s]:
@@ -135,20 +153,8 @@ def ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, inside, seeds,
                 rank[s] = top + 1
                 queue[tail] = s
                 tail += 1
-    head = first
-    while head < tail:
-        t = queue[head]
-        head += 1
-        for k in range(rev_ptr[t], rev_ptr[t + 1]):
-            r = rev_row[k]
-            if not alive[r]:
-                continue
-            s = row_state[r]
-            if rank[s] >= 0 or not inside[s]:
-                continue
-            rank[s] = rank[t] + 1
-            queue[tail] = s
-            tail += 1
+    tail, _ = _backward_layers(rev_ptr, rev_row, rev_likely, row_state, alive, inside, rank, queue, first,
+                               tail, near, False)
     return tail
 
 
@@ -173,6 +179,41 @@ def progress_choice(indptr, indices, data, row_start, alive, states, rank, choic
 
 
 @nb.njit(cache=True)
+def _stays_inside(indptr, indices, r, inside):  # pragma: no cover - compiled
+    """Whether every successor of row ``r`` is in ``inside``."""
+    for e in range(indptr[r], indptr[r + 1]):  # noqa: SIM110 - numba compiles no generator into all()
+        if not inside[indices[e]]:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def _drop_row(r, alive, count, row_state, member, stack, depth):  # pragma: no cover - compiled
+    """Kill row ``r`` if it is alive; its state, once left with no alive row, leaves ``member`` and is
+    pushed on ``stack``. Returns the new stack depth."""
+    if alive[r]:
+        alive[r] = False
+        s = row_state[r]
+        count[s] -= 1
+        if count[s] == 0 and member[s]:
+            member[s] = False
+            stack[depth] = s
+            depth += 1
+    return depth
+
+
+@nb.njit(cache=True)
+def _drain(stack, depth, rev_ptr, rev_row, row_state, alive, count, member):  # pragma: no cover - compiled
+    """Pop the states off ``stack[:depth]``, killing every alive row into them (:func:`_drop_row`), until
+    no state is left: the cascade of a removal through the reverse graph."""
+    while depth > 0:
+        depth -= 1
+        t = stack[depth]
+        for k in range(rev_ptr[t], rev_ptr[t + 1]):
+            depth = _drop_row(rev_row[k], alive, count, row_state, member, stack, depth)
+
+
+@nb.njit(cache=True)
 def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_state, target,
           no):  # pragma: no cover - compiled
     """Prob1E (module docstring). Returns (Q^yes (S,) bool, chosen global row per state (-1: none),
@@ -185,12 +226,7 @@ def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_st
     for s in range(n):
         if X[s] and not target[s]:
             for r in range(row_start[s], row_start[s + 1]):
-                ok = True
-                for e in range(indptr[r], indptr[r + 1]):
-                    if not X[indices[e]]:
-                        ok = False
-                        break
-                if ok:
+                if _stays_inside(indptr, indices, r, X):
                     alive[r] = True
                     open_rows[s] += 1
     stack = np.empty(n, dtype=np.int64)
@@ -207,19 +243,9 @@ def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_st
     outer = 0
     while True:
         outer += 1
-        while depth > 0:
-            depth -= 1
-            t = stack[depth]
-            for k in range(rev_ptr[t], rev_ptr[t + 1]):
-                r = rev_row[k]
-                if alive[r]:
-                    alive[r] = False
-                    s = row_state[r]
-                    open_rows[s] -= 1
-                    if open_rows[s] == 0 and X[s] and not target[s]:
-                        X[s] = False
-                        stack[depth] = s
-                        depth += 1
+        # Only non-target states of X own alive rows, so a state the cascade removes is one of them.
+        _drain(stack, depth, rev_ptr, rev_row, row_state, alive, open_rows, X)
+        depth = 0
         # The inner least fixpoint: one search over the alive choices, ranked for the policy below.
         rank[:] = -1
         ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, X, seeds, rank, queue, near)
@@ -251,27 +277,11 @@ def _kill(rows, n_rows, alive, count, row_state, rev_ptr, rev_row, stack, states
             if states[s] and count[s] == 0:
                 stack[depth] = s
                 depth += 1
+    # A state's count reaches 0 once, so every state may be pushed (at most once).
+    member = np.ones(count.size, dtype=np.bool_)
     for i in range(n_rows):
-        r = rows[i]
-        if alive[r]:
-            alive[r] = False
-            s = row_state[r]
-            count[s] -= 1
-            if count[s] == 0:
-                stack[depth] = s
-                depth += 1
-    while depth > 0:
-        depth -= 1
-        t = stack[depth]
-        for k in range(rev_ptr[t], rev_ptr[t + 1]):
-            r = rev_row[k]
-            if alive[r]:
-                alive[r] = False
-                s = row_state[r]
-                count[s] -= 1
-                if count[s] == 0:
-                    stack[depth] = s
-                    depth += 1
+        depth = _drop_row(rows[i], alive, count, row_state, member, stack, depth)
+    _drain(stack, depth, rev_ptr, rev_row, row_state, alive, count, member)
 
 
 @nb.njit(cache=True)
@@ -288,14 +298,7 @@ def mec_start(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, sta
         if not states[s]:
             continue
         for r in range(row_start[s], row_start[s + 1]):
-            if not choices[r]:
-                continue
-            ok = True
-            for e in range(indptr[r], indptr[r + 1]):
-                if not states[indices[e]]:
-                    ok = False
-                    break
-            if ok:
+            if choices[r] and _stays_inside(indptr, indices, r, states):
                 alive[r] = True
                 count[s] += 1
     rows = np.empty(0, dtype=np.int64)
@@ -447,24 +450,12 @@ def attractor_choice(indptr, indices, data, row_start, rev_ptr, rev_row, row_sta
     n = row_start.size - 1
     dist = np.full(n, -1, dtype=np.int64)
     queue = np.empty(n, dtype=np.int64)
-    tail = 0
-    for s in range(n):
-        if goals[s]:
-            dist[s] = 0
-            queue[tail] = s
-            tail += 1
-    head = 0
-    while head < tail:
-        t = queue[head]
-        head += 1
-        for k in range(rev_ptr[t], rev_ptr[t + 1]):
-            r = rev_row[k]
-            if stays[r]:
-                s = row_state[r]
-                if dist[s] < 0:
-                    dist[s] = dist[t] + 1
-                    queue[tail] = s
-                    tail += 1
+    tail = _enqueue(goals, queue)
+    for i in range(tail):
+        dist[queue[i]] = 0
+    unused = np.zeros(0, dtype=np.bool_)  # no likely-first layering: neither read nor written
+    _backward_layers(rev_ptr, rev_row, unused, row_state, stays, np.ones(n, dtype=np.bool_), dist, queue, 0,
+                     tail, unused, False)
     choice = np.full(n, -1, dtype=np.int64)
     for s in range(n):
         if not accepted[s]:

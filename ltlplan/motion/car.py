@@ -52,8 +52,12 @@ class CarLikeRobot(MotionModel):
         return hash((type(self).__name__, self.turning_radius))
 
     def paths(self, starts: np.ndarray, ends: np.ndarray) -> CurvePaths:
-        """Return the shortest paths from each start pose to the matching end pose."""
-        raise NotImplementedError
+        """Return the shortest paths of this car's kind from each start pose to the matching end pose."""
+        from ltlplan.motion.dubins import dubins_paths
+        from ltlplan.motion.reeds_shepp import reeds_shepp_paths
+
+        shortest = {"dubins": dubins_paths, "reeds_shepp": reeds_shepp_paths}[self.kind]
+        return shortest(starts, ends, self.rho)
 
     def space(self, region_map: RegionMap) -> SpaceSpec:
         if region_map.dim != 2:
@@ -146,19 +150,17 @@ class DubinsCar(CarLikeRobot):
 
     Examples
     --------
+    Straight ahead costs the distance; a pose behind costs a turn, as the car cannot back up:
+
     >>> car = DubinsCar(0.1)
-    >>> d = car.distance(np.array([[0.0, 0.0, 0.0]]), np.array([[0.5, 0.0, 0.0]]))
-    >>> round(float(d[0]), 12)
-    0.5
+    >>> ahead_and_behind = np.array([[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]])
+    >>> d = car.distance(np.zeros((2, 3)), ahead_and_behind)
+    >>> round(float(d[0]), 12), bool(d[1] > 0.5)
+    (0.5, True)
     """
 
     name = "dubins"
     kind = "dubins"
-
-    def paths(self, starts: np.ndarray, ends: np.ndarray) -> CurvePaths:
-        from ltlplan.motion.dubins import dubins_paths
-
-        return dubins_paths(starts, ends, self.rho)
 
 
 class ReedsSheppCar(CarLikeRobot):
@@ -174,8 +176,3 @@ class ReedsSheppCar(CarLikeRobot):
 
     name = "reeds-shepp"
     kind = "reeds_shepp"
-
-    def paths(self, starts: np.ndarray, ends: np.ndarray) -> CurvePaths:
-        from ltlplan.motion.reeds_shepp import reeds_shepp_paths
-
-        return reeds_shepp_paths(starts, ends, self.rho)

@@ -15,7 +15,7 @@ rows exactly the step's poses), so that any tool can re-check the curves.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -222,24 +222,15 @@ class Plan:
             else:
                 labels = region_map.label(ts.points[walk])
                 in_t = [ts.label_sets[k] for k in ts.label_index[walk]]
-                wrong = [i for i, (a, b) in enumerate(zip(labels, in_t, strict=True)) if a != b]
-                record("labels", None if not wrong else
-                       f"vertex {walk[wrong[0]]} is labelled {sorted(in_t[wrong[0]])} in T but "
-                       f"{sorted(labels[wrong[0]])} in the map")
+                record("labels", _label_problem(walk, in_t, labels))
                 simple = np.asarray(region_map.simple_edges(starts, ends), dtype=bool)
-                bad = np.flatnonzero(~simple)
-                record("simple", None if not len(bad) else
-                       f"step {bad[0]} ({steps[bad[0], 0]} -> {steps[bad[0], 1]}) is not a simple edge")
+                record("simple", _step_problem(np.flatnonzero(~simple), steps, "is not a simple edge"))
                 if region_map.raster is not None:
                     # A map from an occupancy grid ([spec §8]): re-check against the pixels themselves.
                     hits = np.flatnonzero(region_map.raster.collisions(starts, ends))
-                    record("raster", None if not len(hits) else
-                           f"step {hits[0]} ({steps[hits[0], 0]} -> {steps[hits[0], 1]}) brings the robot "
-                           f"within robot_radius {region_map.raster.radius:g} of an obstacle cell")
-            radius = self.radius if self.radius is not None else ts.stats.get("radius")
-            if radius is None:
-                skipped.append("radius: radius unknown")
-            else:
+                    record("raster", _raster_problem(hits, steps, region_map.raster.radius))
+            radius = self._known_radius(skipped)
+            if radius is not None:
                 # The roadmap compares the length of the i < j orientation: use the same arithmetic.
                 lo, hi = np.minimum(steps[:, 0], steps[:, 1]), np.maximum(steps[:, 0], steps[:, 1])
                 canonical = np.linalg.norm(ts.points[hi] - ts.points[lo], axis=1)
@@ -256,6 +247,13 @@ class Plan:
         if strict and not check.ok:
             raise PlanVerificationError(check)
         return check
+
+    def _known_radius(self, skipped: list[str]) -> float | None:
+        """The connection radius r of the plan, else of its roadmap; None (a skipped check) when unknown."""
+        radius = self.radius if self.radius is not None else self.transition_system.stats.get("radius")
+        if radius is None:
+            skipped.append("radius: radius unknown")
+        return radius
 
     def _verify_curves(self, record: Callable[[str, str | None], None], skipped: list[str]) -> list:
         """The checks of :meth:`verify` for a car-like robot; returns the labels of the walked vertices."""
@@ -278,14 +276,9 @@ class Plan:
             labels = in_t
         else:
             labels = region_map.label(ts.positions[walk])
-            wrong = [i for i, (a, b) in enumerate(zip(labels, in_t, strict=True)) if a != b]
-            record("labels", None if not wrong else
-                   f"vertex {walk[wrong[0]]} is labelled {sorted(in_t[wrong[0]])} in T but "
-                   f"{sorted(labels[wrong[0]])} in the map")
+            record("labels", _label_problem(walk, in_t, labels))
             simple = robot.edge_mask(region_map, starts, ends, np.inf)
-            bad = np.flatnonzero(~simple)
-            record("simple", None if not len(bad) else
-                   f"step {bad[0]} ({steps[bad[0], 0]} -> {steps[bad[0], 1]}) is not simple along its curve")
+            record("simple", _step_problem(np.flatnonzero(~simple), steps, "is not simple along its curve"))
             record("ompl_path", _dense_ompl_problem(region_map, kind, rho, starts, ends, ompl_lengths, steps,
                                                     ompl_interpolate))
             if region_map.raster is not None:
@@ -293,13 +286,9 @@ class Plan:
                 lines = self.step_paths(rho / 100.0)
                 hits = [k for k, line in enumerate(lines)
                         if region_map.raster.collisions(line[:-1, :2], line[1:, :2]).any()]
-                record("raster", None if not hits else
-                       f"step {hits[0]} ({steps[hits[0], 0]} -> {steps[hits[0], 1]}) brings the robot "
-                       f"within robot_radius {region_map.raster.radius:g} of an obstacle cell")
-        radius = self.radius if self.radius is not None else ts.stats.get("radius")
-        if radius is None:
-            skipped.append("radius: radius unknown")
-        else:
+                record("raster", _raster_problem(hits, steps, region_map.raster.radius))
+        radius = self._known_radius(skipped)
+        if radius is not None:
             ours = robot.distance(starts, ends)  # the roadmap's own arithmetic decided "<= r"
             long = np.flatnonzero((ours > radius) | (ompl_lengths > radius * (1 + 1e-9)))
             record("radius", None if not len(long) else
@@ -430,6 +419,28 @@ def _edge_problem(ts: TransitionSystem, steps: np.ndarray) -> str | None:
         lo, hi = np.minimum(steps[:, 0], steps[:, 1]), np.maximum(steps[:, 0], steps[:, 1])
     known = ts.edges[:, 0].astype(np.int64) * n + ts.edges[:, 1]
     bad = np.flatnonzero(~np.isin(lo * n + hi, known))
-    if len(bad):
-        return f"step {bad[0]} ({steps[bad[0], 0]} -> {steps[bad[0], 1]}) is not an edge of T"
-    return None
+    return _step_problem(bad, steps, "is not an edge of T")
+
+
+def _step_problem(bad: Sequence[int] | np.ndarray, steps: np.ndarray, what: str) -> str | None:
+    """The failure naming the first of the steps ``bad`` (indices into ``steps``); None when there is none."""
+    if not len(bad):
+        return None
+    k = bad[0]
+    return f"step {k} ({steps[k, 0]} -> {steps[k, 1]}) {what}"
+
+
+def _raster_problem(hits: Sequence[int] | np.ndarray, steps: np.ndarray, robot_radius: float) -> str | None:
+    """The failure of the occupancy-grid re-check ([spec §8]) naming the first of the steps ``hits``."""
+    return _step_problem(hits, steps,
+                         f"brings the robot within robot_radius {robot_radius:g} of an obstacle cell")
+
+
+def _label_problem(walk: np.ndarray, in_t: Sequence[frozenset[str]],
+                   in_map: Sequence[frozenset[str]]) -> str | None:
+    """The first vertex of ``walk`` whose label in T differs from its label in the map, or None."""
+    wrong = [i for i, (a, b) in enumerate(zip(in_map, in_t, strict=True)) if a != b]
+    if not wrong:
+        return None
+    i = wrong[0]
+    return f"vertex {walk[i]} is labelled {sorted(in_t[i])} in T but {sorted(in_map[i])} in the map"
