@@ -436,8 +436,14 @@ class _Component:
         C = len(self.members)
         g = self.graph
         sources = self.candidates[positions]
-        # Beyond ``best`` only "R_S(p) >= best" is needed, which is all the pruning uses.
-        d0 = csgraph.dijkstra(g, indices=sources, min_only=True, limit=best)
+        # Beyond ``best`` only "R_S(p) >= best" is needed, which is all the pruning uses. So D0 beyond
+        # best − min over S of d(s, ·) is not needed either: a walk that leaves layer 0 at v and ends at p
+        # costs D0(v) + d(s, v) + d(v, p) >= D0(v) + d(s, p) (triangle inequality), and a walk with an
+        # empty layer-1 part costs at least d(s, p) + D0 of its last layer-0 state. (The relative slack
+        # covers the rounding of those sums; it only searches a little further.)
+        reach = float(self.distance[sources].min())
+        d0_limit = min(best, max(best - reach, 0.0) + 1e-9 * best) if np.isfinite(reach) else best
+        d0 = csgraph.dijkstra(g, indices=sources, min_only=True, limit=d0_limit)
         enter = d0 + self.distance
         cols = np.flatnonzero(enter < best).astype(g.indices.dtype)
         index_type = g.indices.dtype

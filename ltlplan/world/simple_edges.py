@@ -45,6 +45,8 @@ if TYPE_CHECKING:
 
 # Elements of one (segments × boxes × dims) temporary array in the box path; bounds peak memory.
 _CHUNK_ELEMENTS = 1 << 22
+# Cells on the long side of the raster that screens segments before the edge tree (see _may_meet_edges).
+_GRID_CELLS = 2048
 # From this many 2-D regions on, candidate pairs come from an STRtree instead of a loop over regions.
 TREE_MIN_REGIONS = 32
 
@@ -333,8 +335,8 @@ class SimpleEdgeRule:
         return np.repeat(np.arange(len(self.map.regions)), self._edge_sets[2])
 
     @cached_property
-    def _edge_tree(self) -> shapely.STRtree:
-        """Every boundary edge's bounding box grown by tol (vertex i to the ring's next vertex)."""
+    def _edge_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every boundary edge's bounding box grown by tol (vertex i to the ring's next vertex): lo, hi."""
         a, b = [], []
         for geom in self.map._geometries:
             for ring in [geom.exterior, *geom.interiors]:
@@ -343,7 +345,51 @@ class SimpleEdgeRule:
                 b.append(xy[1:])
         lo = np.minimum(np.concatenate(a), np.concatenate(b)) - self._tol
         hi = np.maximum(np.concatenate(a), np.concatenate(b)) + self._tol
+        return lo, hi
+
+    @cached_property
+    def _edge_tree(self) -> shapely.STRtree:
+        """The tree of :attr:`_edge_boxes`, in their order."""
+        lo, hi = self._edge_boxes
         return shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+
+    @cached_property
+    def _edge_grid(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """A coarse raster of the cells that some box of :attr:`_edge_boxes` meets, as a summed-area table:
+        (origin, cell side, table). See :meth:`_may_meet_edges`."""
+        lo, hi = self._edge_boxes
+        origin = self.map.bounds[:2, 0].astype(float)
+        side = float(np.max(self.map.bounds[:2, 1] - self.map.bounds[:2, 0])) / _GRID_CELLS
+        shape = np.ceil((self.map.bounds[:2, 1] - self.map.bounds[:2, 0]) / side).astype(np.intp) + 1
+        c0, c1 = self._grid_cells(lo, origin, side, shape), self._grid_cells(hi, origin, side, shape)
+        # Mark every cell of every box with a 2-D difference array (+1/-1 at its corners), then integrate.
+        diff = np.zeros((shape[0] + 1, shape[1] + 1), dtype=np.int64)
+        for dx, dy, sign in ((0, 0, 1), (1, 0, -1), (0, 1, -1), (1, 1, 1)):
+            np.add.at(diff, ((c1 if dx else c0)[:, 0] + dx, (c1 if dy else c0)[:, 1] + dy), sign)
+        marked = (diff.cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0).astype(np.int64)
+        table = np.zeros((shape[0] + 1, shape[1] + 1), dtype=np.int64)
+        table[1:, 1:] = marked.cumsum(axis=0).cumsum(axis=1)
+        return origin, side, table
+
+    @staticmethod
+    def _grid_cells(xy: np.ndarray, origin: np.ndarray, side: float, shape: np.ndarray) -> np.ndarray:
+        """The raster cell of each point, clamped to the raster; monotone in each coordinate."""
+        return np.clip(np.floor((xy - origin) / side), 0, shape - 1).astype(np.intp)
+
+    def _may_meet_edges(self, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """Whether the bounding box of each segment PQ may meet a box of :attr:`_edge_boxes`.
+
+        False only where it meets none, so where the edge tree's envelope query finds nothing: if two
+        closed boxes share a point x, the cell of x lies in both boxes' cell ranges, because the (rounded)
+        map from a coordinate to its cell is monotone; so the segment's cell range holds a marked cell.
+        """
+        origin, side, table = self._edge_grid
+        shape = np.array(table.shape) - 1
+        c0 = self._grid_cells(np.minimum(P, Q), origin, side, shape)
+        c1 = self._grid_cells(np.maximum(P, Q), origin, side, shape) + 1
+        count = table[c1[:, 0], c1[:, 1]] - table[c0[:, 0], c1[:, 1]] - table[c1[:, 0], c0[:, 1]] \
+            + table[c0[:, 0], c0[:, 1]]
+        return count > 0
 
     @staticmethod
     def _exactly_shared(ends: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
@@ -399,12 +445,17 @@ class SimpleEdgeRule:
         n_seg, tol = P.shape[0], self._tol
         ambiguous = np.zeros(n_seg, dtype=bool)
         if len(self.map.regions) > TREE_MIN_REGIONS:
-            all_lines = shapely.linestrings(np.stack([P, Q], axis=1))
             # Candidates from a tree of boundary edges (each box grown by tol), not of whole regions: a
             # large region (a wall around the map) would make every segment a candidate. The exact
             # test below runs on the prepared boundaries (the tree's own predicate would prepare the
-            # short segments instead).
-            s_idx, e_idx = self._edge_tree.query(all_lines)
+            # short segments instead). Segments far from every edge (by a raster of the edge boxes) are
+            # never built: the tree would find nothing for them.
+            maybe = np.flatnonzero(self._may_meet_edges(P, Q))
+            all_lines = np.empty(n_seg, dtype=object)
+            if maybe.size:
+                all_lines[maybe] = shapely.linestrings(np.stack([P[maybe], Q[maybe]], axis=1))
+            s_idx, e_idx = self._edge_tree.query(all_lines[maybe])
+            s_idx = maybe[s_idx]
             key = np.unique(s_idx.astype(np.int64) * len(self.map.regions) + self._edge_owner[e_idx])
             seg = (key // len(self.map.regions)).astype(np.intp)
             reg = (key % len(self.map.regions)).astype(np.intp)
