@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 from pathlib import Path
+
+from _fresh import run_child  # benchmarks/_fresh.py, beside this script
 
 FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
 ROOT = Path(__file__).resolve().parent.parent
@@ -47,9 +47,8 @@ print(json.dumps({"cost": p.cost, "optimal": p.optimal, "radius": p.radius,
 
 
 def run_one(scenario: str, m: int, seed: int, formula: str) -> dict:
-    out = subprocess.run([sys.executable, "-c", _CHILD, scenario, str(m), str(seed), formula],
-                         capture_output=True, text=True, check=True, env=dict(os.environ))
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    """One run in a fresh process (so that its peak memory is its own)."""
+    return run_child(_CHILD, [scenario, str(m), str(seed), formula])
 
 
 def summarize(rows: list[dict]) -> list[dict]:

@@ -19,12 +19,12 @@ The markdown table goes to stdout.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
 
 import numpy as np
+from _fresh import emit  # benchmarks/_fresh.py, beside this script
 from scipy.sparse import csgraph
 
 from ltlplan import scenarios
@@ -127,11 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     for m in args.sizes:
         rows.append(run_size(m, args.formula, args.seed, args.budget, args.baseline))
         print(f"m = {m:,} done", file=sys.stderr, flush=True)
-    print(f"fig1, formula `{args.formula}`, seed {args.seed}\n")
-    print(markdown(rows))
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(rows, fh, indent=1)
+    emit(f"fig1, formula `{args.formula}`, seed {args.seed}", markdown(rows), rows, args.json)
     return 0
 
 

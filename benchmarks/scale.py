@@ -19,11 +19,10 @@ A 10⁶ configuration takes about a minute and 2.5 GB; the markdown table goes t
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 from pathlib import Path
+
+from _fresh import emit, run_child  # benchmarks/_fresh.py, beside this script
 
 FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,12 +57,7 @@ print(json.dumps({"edges": int(len(ts.edges)), "product_states": product.num_sta
 
 def run_one(scenario: str, m: int, seed: int, formula: str, code: str | None) -> dict:
     """One configuration in a fresh process (so that its peak memory is its own)."""
-    env = dict(os.environ)
-    if code:
-        env["PYTHONPATH"] = code + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", _CHILD, scenario, str(m), str(seed), formula],
-                         capture_output=True, text=True, env=env, cwd=code or None, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return run_child(_CHILD, [scenario, str(m), str(seed), formula], code)
 
 
 def measure(scenario: str, m: int, seed: int, formula: str, code: str | None, repeats: int) -> dict:
@@ -105,11 +99,8 @@ def main(argv: list[str] | None = None) -> int:
             row = measure(MAPS.get(name, name), m, args.seed, args.formula, args.code, args.repeats)
             rows.append({"map": name, "m": m} | row)
             print(f"{name} m = {m:,} done", file=sys.stderr, flush=True)
-    print(f"formula `{args.formula}`, seed {args.seed}, r for ~17 neighbours, min of {args.repeats} runs\n")
-    print(markdown(rows))
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(rows, fh, indent=1)
+    emit(f"formula `{args.formula}`, seed {args.seed}, r for ~17 neighbours, min of {args.repeats} runs",
+         markdown(rows), rows, args.json)
     return 0
 
 
