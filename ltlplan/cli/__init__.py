@@ -4,9 +4,10 @@ This module holds the parser and the one error boundary; each subcommand lives i
 (:mod:`~ltlplan.cli.plan`, :mod:`~ltlplan.cli.mdp`, :mod:`~ltlplan.cli.demo`) with ``register(commands)``
 and ``run(args, ctx) -> int``, and writes files only through :mod:`ltlplan.cli.outputs`. A new subcommand
 is one more ``register`` line in :func:`build_parser`; its ``set_defaults`` gives ``run``, ``options`` (its
-table from library parameter names to option names) and ``memory_advice``, each of the last two either
+table from library parameter names to option names), ``memory_advice``, each of the last two either
 fixed or a function of the parsed arguments (``plan --until-found`` spends ``--max-samples``, not
-``--samples``).
+``--samples``), and ``engines``: the modules that load compiled engines (OMPL, Spot), imported with
+interrupts held (see :func:`_interrupts_held`).
 
 Exit status, for every command: 0 success; 1 ``plan`` found no plan; 2 bad input of any kind (files,
 options, formulas, output paths, a job too large for this machine) with one line on stderr and nothing
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import os
 import signal
 import sys
@@ -120,6 +122,9 @@ def _run(args: argparse.Namespace, debug: bool) -> int:
             warnings.simplefilter("always", category)
         try:
             with outputs:
+                with _interrupts_held(ctx.interrupts):
+                    for module in getattr(args, "engines", ()):
+                        importlib.import_module(module)
                 status = args.run(args, ctx)
                 if ctx.interrupts:  # an interrupt that some library code caught and dropped
                     raise KeyboardInterrupt
@@ -176,6 +181,42 @@ def _interrupts_recorded(record: list[int]) -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _interrupts_held(record: list[int]) -> Iterator[None]:
+    """Remember a SIGINT that arrives while the block runs, and raise KeyboardInterrupt only after it.
+
+    A KeyboardInterrupt raised while a compiled extension initializes cannot be caught: OMPL's nanobind
+    module builds its enums through Python on import, and an exception there becomes a C++ exception that
+    aborts the process (SIGABRT, a core dump, no clean-up). The engines are therefore imported inside this
+    block, which lasts a fraction of a second; an interrupt that lands meanwhile ends the run as soon as the
+    import is done. Holding the Python-level handler, not masking the signal, is what works with threads:
+    the kernel may hand SIGINT to any thread, but only this handler decides what the main thread raises.
+
+    Examples
+    --------
+    >>> import os, signal
+    >>> record = []
+    >>> try:
+    ...     with _interrupts_held(record):
+    ...         os.kill(os.getpid(), signal.SIGINT)
+    ...         held = "the block ran to its end"
+    ... except KeyboardInterrupt:
+    ...     print(held, "and then the interrupt was raised")
+    the block ran to its end and then the interrupt was raised
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = len(record)
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: record.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if len(record) > before:
+        raise KeyboardInterrupt
 
 
 def _interrupted(is_program: bool) -> int:

@@ -21,7 +21,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     d = commands.add_parser("demo", help="the report's two examples on the built-in scenarios, to files")
     d.add_argument("--out", default="ltlplan-demo", help="output directory (default ./ltlplan-demo)")
     d.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
-    d.set_defaults(run=run_demo, options={"seed": "--seed"}, memory_advice="free some memory")
+    d.set_defaults(run=run_demo, options={"seed": "--seed"}, memory_advice="free some memory",
+                   engines=("ltlplan.roadmap.prm", "ltlplan.automata"))
 
     s = commands.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(run=run_scenarios, options={}, memory_advice="free some memory")

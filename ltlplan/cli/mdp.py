@@ -48,7 +48,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     m.add_argument("--json", metavar="OUT.json", help="values and policy as JSON ('-': standard output)")
     m.add_argument("--plot", metavar="OUT.png", help="a figure of values and policy (.png, .pdf or .svg)")
     m.add_argument("--prism", metavar="PREFIX", help="the MDP as PREFIX.tra, PREFIX.lab, PREFIX.sta")
-    m.set_defaults(run=run, options=OPTIONS, memory_advice=MEMORY_ADVICE)
+    m.set_defaults(run=run, options=OPTIONS, memory_advice=MEMORY_ADVICE, engines=("ltlplan.automata",))
 
 
 def cell_size(values: list[float]) -> float | tuple[float, float]:

@@ -75,7 +75,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--smv", metavar="OUT.smv", help="the roadmap as a NuSMV model with LTLSPEC !(formula)")
     p.add_argument("--waypoints", metavar="OUT.yaml",
                    help="the plan as poses (x, y, yaw) in the map frame: prefix, then one pass of the cycle")
-    p.set_defaults(run=run, options=_options, memory_advice=_memory_advice)
+    p.set_defaults(run=run, options=_options, memory_advice=_memory_advice,
+                   engines=("ltlplan.roadmap.prm", "ltlplan.automata"))
 
 
 def _planner_arguments(args: argparse.Namespace) -> dict[str, Any]:

@@ -67,7 +67,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--search-budget", type=nonnegative_float, default=None, metavar="SECONDS",
                    help="seconds for each cheapest-lasso search (default: no limit)")
     p.add_argument("--no-plot", action="store_true", help="no figure")
-    p.set_defaults(run=run, options=OPTIONS, memory_advice=MEMORY_ADVICE)
+    p.set_defaults(run=run, options=OPTIONS, memory_advice=MEMORY_ADVICE,
+                   engines=("ltlplan.roadmap.prm", "ltlplan.automata"))
 
 
 def _cases(args: argparse.Namespace) -> list:
