@@ -397,11 +397,12 @@ def test_many_small_accepting_components():
 # ------------------------------------------------------------------------------- construction and bounds
 
 
-@given(random_products(), st.booleans())
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-def test_product_graph_is_exactly_the_reachable_brute_force_product(case, directed):
-    """Every reachable product edge, with its weight and nothing else, in canonical (sorted) CSR form."""
-    n, _, edges, lengths, label_index, table, accepting = case
+@given(random_products(), st.booleans(), st.booleans())
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_product_graph_is_exactly_the_reachable_brute_force_product(case, directed, spatial):
+    """Every reachable product edge, with its weight and nothing else, in canonical (sorted) CSR form,
+    whether the states are numbered by global index or (given coordinates) along the spatial curve."""
+    n, points, edges, lengths, label_index, table, accepting = case
     Q = table.shape[1]
     arcs = {}
     for (x, y), w in zip(edges.tolist(), lengths.tolist(), strict=True):
@@ -417,8 +418,17 @@ def test_product_graph_is_exactly_the_reachable_brute_force_product(case, direct
             if a == u and b not in reached:
                 reached.add(b)
                 frontier.append(b)
-    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting, directed=directed)
-    assert product.states.tolist() == sorted(reached)
+    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting, directed=directed,
+                             points=points if spatial else None)
+    assert sorted(product.states.tolist()) == sorted(reached)
+    assert len(set(product.states.tolist())) == product.num_states
+    initial = {q for q in range(Q) if table[label_index[0], 0, q]}
+    assert set(product.states[product.initial].tolist()) == initial
+    # local_index inverts ``states`` (and answers -1 for every unreached pair)
+    every = np.arange(n * Q)
+    expected_local = np.full(n * Q, -1)
+    expected_local[product.states] = np.arange(product.num_states)
+    assert product.local_index(every // Q, every % Q).tolist() == expected_local.tolist()
     graph = product.graph
     assert graph.has_canonical_format
     got = {(int(product.states[u]), int(product.states[v])): float(graph[u, v])

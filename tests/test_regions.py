@@ -272,6 +272,34 @@ def test_batch_equals_scalar_2d(m, seed):
     np.testing.assert_array_equal(m._edge_rule.simple_edges(P, Q, exact_fallback=False), ref)
 
 
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(m=maps_2d(), seed=st.integers(0, 2**32 - 1), scale=st.sampled_from([1.0, 37.5, 1e-3]))
+def test_edge_raster_never_screens_out_a_segment_near_a_boundary(m, seed, scale):
+    """The raster that screens segments before the exact tests is conservative: a segment it calls far
+    from every boundary has no point within tol of any (here: short segments, many ending a fraction of
+    tol to a few tol off a boundary point, on maps of several sizes)."""
+    scaled = tuple(Region.from_polygon(r.name, r.labels, np.asarray(r.geometry.exterior.coords) * scale,
+                                       holes=[np.asarray(h.coords) * scale for h in r.geometry.interiors])
+                   for r in m.regions)
+    m = RegionMap(m.bounds * scale, m.initial * scale, scaled)
+    rule = m._edge_rule
+    tol = rule._tol
+    rng = np.random.default_rng(seed)
+    n = 4000
+    P = _boundary_points_2d(m, rng, n) + rng.choice([-3, -1, -0.5, 0.5, 1, 3], (n, 2)) * tol
+    P[: n // 4] = rng.random((n // 4, 2)) * scale
+    side = scale / 2048  # about one raster cell
+    Q = P + (rng.random((n, 2)) - 0.5) * rng.choice([1e-3, 1, 5], (n, 1)) * side
+    P, Q = np.clip(P, 0, scale), np.clip(Q, 0, scale)
+    lines = shapely.linestrings(np.stack([P, Q], axis=1))
+    near = np.zeros(n, dtype=bool)
+    for region in m.regions:
+        near |= shapely.dwithin(region.geometry.boundary, lines, tol)
+    screened = ~rule._may_meet_edges(P, Q)
+    assert not (screened & near).any()
+    assert screened.any() and near.any()  # the test exercises both sides
+
+
 @st.composite
 def maps_3d(draw):
     """Non-overlapping boxes, one per cell of a 2 x 2 x 2 grid, on a 1/8 grid (full cells share faces)."""

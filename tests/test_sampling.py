@@ -259,7 +259,7 @@ def test_product_reachability_matches_the_product_module(seed, samples, formula)
     reach = product_reachability(ts, automaton)
     product = build_product(ts, automaton)
     # build_product keeps exactly the reachable product states: the same set, computed independently.
-    assert np.array_equal(np.flatnonzero(reach.reached.ravel()), product.states)
+    assert np.array_equal(np.flatnonzero(reach.reached.ravel()), np.sort(product.states))
     assert reach.found == cheapest_lasso(product).found
 
 

@@ -11,11 +11,17 @@ its *global index* is ``x * Q + q``. There is an edge (x, q) → (y, q2) iff x �
 move q → q2 reading J(y), the label of the *target* vertex (the automaton reads every visited vertex,
 x0 included, [spec §4]). Its weight is the cost of x → y: the Euclidean length for the point robot, the
 path length for a car-like robot, whose roadmap is directed ([spec §9]). The initial states are (x0, q)
-for every q in δ(q_init, J(x0)). Only the part reachable from them is kept, renumbered ``0 … K−1`` in
-increasing global index (:attr:`ProductGraph.states` maps back). The graph is written directly in
-canonical CSR form, without a sort: row (x, q) lists T's edges x → y in increasing y and, for each, the
-moves q → q2 reading J(y) in increasing q2, so its columns y * Q + q2 increase; the reachable part keeps
-whole rows (the reached set is closed under successors and the renumbering increases).
+for every q in δ(q_init, J(x0)). Only the part reachable from them is kept, renumbered ``0 … K−1``
+(:attr:`ProductGraph.states` maps back). The renumbering follows the vertices along a space-filling curve
+(Morton order of their coordinates, then q) when T's coordinates are known, and the global index
+otherwise: roadmap vertices come in sampling order, which is random in space, and every graph pass of
+the search (Dijkstra, strongly connected components, the transpose) then misses the cache on almost every
+edge; in curve order a vertex's neighbours are mostly near it in memory, which made those passes 2–4×
+faster at a million vertices. Only speed depends on the order: every result is stated on global indices.
+The graph is written directly in canonical CSR form, without a sort: with x', y' the vertices' ranks in
+that order, row (x, q) lists T's edges x → y in increasing y' and, for each, the moves q → q2 reading
+J(y) in increasing q2, so its columns y' * Q + q2 increase; the reachable part keeps whole rows (the
+reached set is closed under successors and the renumbering increases).
 
 Search
 ------
@@ -95,8 +101,9 @@ class ProductGraph:
     num_automaton_states
         Q, the number of states of B.
     states
-        (K,) int64, increasing: the global index ``x * Q + q`` of each kept (reachable) product state; the
-        graph uses the local index ``0 … K−1`` into this array.
+        (K,) int64: the global index ``x * Q + q`` of each kept (reachable) product state; the graph uses
+        the local index ``0 … K−1`` into this array. Increasing when the product has no vertex order
+        (``points`` None), else increasing in (rank of x in ``vertex_rank``, q).
     graph
         (K, K) CSR matrix; entry [u, v] is the Euclidean length of the T edge under u → v.
     initial
@@ -107,6 +114,9 @@ class ProductGraph:
         (N, n) coordinates of T's vertices, or None. The search only uses them to group nearby candidates.
     seconds
         Time spent building it.
+    vertex_rank
+        (N,) int64, the position of each vertex of T in the local order (module docstring), or None for
+        the identity.
     """
 
     num_ts_states: int
@@ -117,6 +127,7 @@ class ProductGraph:
     accepting: np.ndarray
     points: np.ndarray | None = None
     seconds: float = 0.0
+    vertex_rank: np.ndarray | None = None
 
     @property
     def num_states(self) -> int:
@@ -140,11 +151,46 @@ class ProductGraph:
 
     def local_index(self, ts_state: np.ndarray | int, automaton_state: np.ndarray | int) -> np.ndarray:
         """Return the local index of the product state(s) (x, q), −1 where not reachable."""
-        glob = np.asarray(ts_state, dtype=np.int64) * self.num_automaton_states + np.asarray(automaton_state)
+        Q = self.num_automaton_states
+        x = np.asarray(ts_state, dtype=np.int64)
+        glob = x * Q + np.asarray(automaton_state)
         if self.num_states == 0:
             return np.full(np.shape(glob), -1, dtype=np.int64)
-        pos = np.minimum(np.searchsorted(self.states, glob), self.num_states - 1)
+        if self.vertex_rank is None:
+            key, keys = glob, self.states
+        else:  # the local order is increasing in (rank of x, q)
+            key = self.vertex_rank[x] * Q + np.asarray(automaton_state)
+            keys = self.vertex_rank[self.states // Q] * Q + self.states % Q
+        pos = np.minimum(np.searchsorted(keys, key), self.num_states - 1)
         return np.where(self.states[pos] == glob, pos, -1)
+
+
+def spatial_order(points: np.ndarray) -> np.ndarray:
+    """Return the permutation that lists ``points`` along a Morton (Z-order) curve.
+
+    Each coordinate is quantized to ``63 // n`` bits over the points' bounding box and the bits are
+    interleaved; ties (points in one quantum) keep their order. Points close on the curve are close in
+    space, so graphs renumbered in this order keep most edges between nearby indices.
+
+    Examples
+    --------
+    >>> spatial_order(np.array([[0.9, 0.9], [0.1, 0.1], [0.9, 0.1], [0.1, 0.9]])).tolist()
+    [1, 2, 3, 0]
+    """
+    xy = np.asarray(points, dtype=np.float64)
+    n_points, dim = xy.shape
+    if n_points == 0 or dim == 0:
+        return np.arange(n_points)
+    bits = 63 // dim
+    lo = xy.min(axis=0)
+    span = xy.max(axis=0) - lo
+    scale = np.where(span > 0, (2.0**bits - 1) / np.where(span > 0, span, 1.0), 0.0)
+    quanta = ((xy - lo) * scale).astype(np.uint64)
+    code = np.zeros(n_points, dtype=np.uint64)
+    for b in range(bits):
+        for d in range(dim):
+            code |= ((quanta[:, d] >> np.uint64(b)) & np.uint64(1)) << np.uint64(b * dim + d)
+    return np.argsort(code, kind="stable")
 
 
 def product_arrays(
@@ -182,7 +228,8 @@ def product_arrays(
     accepting
         (Q,) bool: the accepting states of B.
     points
-        Optional (N, n) vertex coordinates, kept for the search's grouping of candidates.
+        Optional (N, n) vertex coordinates, kept for the search's grouping of candidates; the product's
+        states are then numbered in the vertices' :func:`spatial_order`.
     directed
         Whether ``edges`` are ordered pairs.
 
@@ -206,10 +253,19 @@ def product_arrays(
     label_index = np.asarray(label_index, dtype=np.int64)
     edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     lengths = np.asarray(edge_lengths, dtype=np.float64)
-    index_type = np.int32 if N * Q < 2**31 - 1 else np.int64
+    # From here on vertices are their ranks in the local order (module docstring); ``order`` maps back.
+    order: np.ndarray | None = None
+    vertex_rank: np.ndarray | None = None
+    x0 = 0
+    if points is not None and N > 1:
+        order = spatial_order(np.asarray(points, dtype=np.float64).reshape(N, -1))
+        vertex_rank = np.empty(N, dtype=np.int64)
+        vertex_rank[order] = np.arange(N)
+        edges = vertex_rank[edges]
+        label_index = label_index[order]
+        x0 = int(vertex_rank[0])
 
-    # T's directed adjacency in CSR order, columns ascending: for undirected T the reversed copies go
-    # first, so that a stable counting sort by tail leaves every row sorted (edges are sorted, i < j).
+    # T's directed adjacency in CSR order, columns ascending.
     if directed:
         tail, head, weight = edges[:, 0], edges[:, 1], lengths
     else:
@@ -218,86 +274,56 @@ def product_arrays(
         weight = np.concatenate([lengths, lengths])
     t_graph = sp.coo_matrix((weight, (tail, head)), shape=(N, N)).tocsr()
     del tail, head, weight
-    t_graph.sort_indices()  # a no-op unless ``edges`` came unsorted
+    t_graph.sort_indices()
     t_ptr, t_head, t_weight = t_graph.indptr, t_graph.indices, t_graph.data
-    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending. Small dtypes
-    # for the per-T-edge arrays: they are the peak of the construction's memory.
-    succ_count = transitions.sum(axis=2).astype(np.min_scalar_type(Q))
+    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending.
+    succ_count = transitions.sum(axis=2).astype(np.int64)
     width = int(succ_count.max()) if succ_count.size else 0
-    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=index_type)
+    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=np.int64)
     l_idx, q_idx, q2_idx = np.nonzero(transitions)
-    flat_count = succ_count.ravel().astype(np.int64)
+    flat_count = succ_count.ravel()
     rank = np.arange(len(l_idx)) - (np.cumsum(flat_count) - flat_count)[l_idx * Q + q_idx]
     moves[l_idx, q_idx, rank] = q2_idx
-    head_label = label_index[t_head].astype(np.min_scalar_type(max(n_labels - 1, 0)))
-    edge_tail = np.repeat(np.arange(N, dtype=index_type), np.diff(t_ptr))
-
-    def moves_per_edge(q: int, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Moves from q per T edge (in T's CSR order), and their running total (length E + 1)."""
-        counts = succ_count[labels, q]
-        cum = np.zeros(len(counts) + 1, dtype=np.int64)
-        np.cumsum(counts, dtype=np.int64, out=cum[1:])
-        return counts, cum
-
-    # Product row (x, q) holds, for each T edge x -> y in order, the moves q -> q2 reading J(y), q2
-    # ascending: its columns y * Q + q2 come out sorted without any sort.
-    row_len = np.zeros((N, Q), dtype=np.int64)
-    for q in range(Q):
-        _, cum = moves_per_edge(q, head_label)
-        row_len[:, q] = cum[t_ptr[1:]] - cum[t_ptr[:-1]]
-    indptr = np.concatenate([[0], np.cumsum(row_len.ravel())]).astype(index_type)
-    nnz = int(indptr[-1])
-    indices = np.empty(nnz, dtype=index_type)
-    data = np.empty(nnz)
-    rows_start = indptr[:-1].reshape(N, Q)
-    for q in range(Q):
-        counts, cum = moves_per_edge(q, head_label)
-        # Where each T edge's moves start: the row's start plus the moves of the row's earlier edges.
-        base = cum[:-1]
-        base -= cum[t_ptr[:-1]][edge_tail]
-        base += rows_start[edge_tail, q]
-        for t in range(width):
-            sel = np.flatnonzero(counts > t)
-            if len(sel) == 0:
-                break
-            at = base[sel] + t
-            indices[at] = t_head[sel].astype(index_type) * Q + moves[head_label[sel], q, t]
-            data[at] = t_weight[sel]
-        del counts, cum, base
-    del t_graph, t_ptr, t_head, t_weight, head_label, edge_tail
     if N > 0:
-        initial_global = np.nonzero(transitions[label_index[0], automaton_initial])[0].astype(np.int64)
+        enabled = np.nonzero(transitions[label_index[x0], automaton_initial])[0]
+        initial_global = x0 * Q + enabled.astype(np.int64)
     else:
         initial_global = np.zeros(0, dtype=np.int64)
-    full = sp.csr_matrix((data, indices, indptr), shape=(N * Q, N * Q))
-    reached = np.zeros(N * Q, dtype=bool)
-    for s in initial_global:
-        if not reached[s]:
-            reached[csgraph.breadth_first_order(full, int(s), return_predecessors=False)] = True
-    states = np.nonzero(reached)[0].astype(np.int64)
-    local = np.full(N * Q, -1, dtype=index_type)
-    local[states] = np.arange(len(states), dtype=index_type)
-    if len(states) == N * Q:
-        graph = full
-    else:
-        # The reached set is closed under successors: keeping its rows keeps every edge among them, and
-        # the renumbering is increasing, so each row stays sorted.
-        keep = np.repeat(reached, np.diff(indptr))
-        kept_len = np.diff(indptr)[states]
-        graph = sp.csr_matrix((data[keep], local[indices[keep]],
-                               np.concatenate([[0], np.cumsum(kept_len)]).astype(index_type)),
-                              shape=(len(states), len(states)))
-        del keep
-    del full, data, indices
+
+    # The reachable part, found and written without building the rest (compiled loops, see
+    # :mod:`ltlplan.planning._kernels` for why the rows come out sorted).
+    from ltlplan.planning import _kernels
+
+    reached = _kernels.reachable_states(t_ptr, t_head, label_index, moves, succ_count, initial_global, Q)
+    states = np.flatnonzero(reached).astype(np.int64)
+    del reached
+    local = np.full(N * Q, -1, dtype=np.int32 if N * Q < 2**31 - 1 else np.int64)
+    local[states] = np.arange(len(states))
+    indptr = np.zeros(len(states) + 1, dtype=np.int64)
+    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
+                          np.zeros(0, dtype=local.dtype), np.zeros(0))
+    nnz = int(indptr[-1])
+    # int32 indices where they fit (half the memory); indptr must have the same type (scipy would copy).
+    index_type = np.int32 if max(nnz, N * Q) < 2**31 - 1 else np.int64
+    indices = np.empty(nnz, dtype=index_type)
+    data = np.empty(nnz)
+    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
+                          indices, data)
+    graph = sp.csr_matrix((data, indices, indptr.astype(index_type)), shape=(len(states), len(states)))
+    del t_graph, t_ptr, t_head, t_weight, indices, data
+    initial = local[initial_global].astype(np.int64)
+    if order is not None:
+        states = order[states // Q] * Q + states % Q  # ranks back to T's own vertex numbers
     return ProductGraph(
         num_ts_states=N,
         num_automaton_states=Q,
         states=states,
         graph=graph,
-        initial=local[initial_global].astype(np.int64),
+        initial=initial,
         accepting=np.asarray(accepting, dtype=bool)[states % Q],
         points=points,
         seconds=time.perf_counter() - start,
+        vertex_rank=vertex_rank,
     )
 
 

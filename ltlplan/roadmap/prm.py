@@ -319,6 +319,11 @@ class _FeedSampler(ob.ValidStateSampler):
         self._rng = ou.RNG(seed)  # a local seed: deterministic whatever else in the process uses OMPL
         uniform = self._rng.uniformReal
         valid = checker.valid_values
+        # OMPL draws (hi − lo)·u + lo with u in [0, 1). Rounding is monotone, so a draw lies in
+        # [lo, fl(fl(hi − lo) + lo)]; where that end is at most hi on every position axis, every uniform draw
+        # is inside D and needs no check (about a microsecond per sample at a million samples). Queued
+        # points are always checked.
+        draws_inside = all((hi - lo) + lo <= hi for lo, hi in bounds[:len(spec.bounds)])
         # The batch in progress: queue (popped from the end), drawn points, [attempts, target, limit], stop.
         queue: list[list[float]] = []
         drawn: list[list[float]] = []
@@ -330,11 +335,12 @@ class _FeedSampler(ob.ValidStateSampler):
             counters[0] += 1
             if counters[0] > counters[2]:
                 stop[0].terminate()
-            x = queue.pop() if queue else [uniform(lo, hi) for lo, hi in bounds]
+            queued = bool(queue)
+            x = queue.pop() if queued else [uniform(lo, hi) for lo, hi in bounds]
             if fix_heading and x[2] >= math.pi:
                 x[2] = -math.pi  # uniformReal may return the upper end; headings live in [−π, π)
             write(state, x)
-            if not valid(x):
+            if (queued or not draws_inside) and not valid(x):
                 return False
             drawn.append(x)
             if len(drawn) >= counters[1]:

@@ -47,6 +47,8 @@ if TYPE_CHECKING:
 _CHUNK_ELEMENTS = 1 << 22
 # Cells on the long side of the raster that screens segments before the edge tree (see _may_meet_edges).
 _GRID_CELLS = 2048
+# Boundary samples per block while the raster is marked (bounds its temporary memory).
+_GRID_SAMPLES = 1 << 21
 # From this many 2-D regions on, candidate pairs come from an STRtree instead of a loop over regions.
 TREE_MIN_REGIONS = 32
 
@@ -335,17 +337,23 @@ class SimpleEdgeRule:
         return np.repeat(np.arange(len(self.map.regions)), self._edge_sets[2])
 
     @cached_property
-    def _edge_boxes(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every boundary edge's bounding box grown by tol (vertex i to the ring's next vertex): lo, hi."""
+    def _edge_ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every boundary edge as its two end points (vertex i, the ring's next vertex), region by region."""
         a, b = [], []
         for geom in self.map._geometries:
             for ring in [geom.exterior, *geom.interiors]:
                 xy = np.asarray(ring.coords)
                 a.append(xy[:-1])
                 b.append(xy[1:])
-        lo = np.minimum(np.concatenate(a), np.concatenate(b)) - self._tol
-        hi = np.maximum(np.concatenate(a), np.concatenate(b)) + self._tol
-        return lo, hi
+        if not a:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        return np.concatenate(a), np.concatenate(b)
+
+    @cached_property
+    def _edge_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every boundary edge's bounding box grown by tol, in the order of :attr:`_edge_ends`: lo, hi."""
+        a, b = self._edge_ends
+        return np.minimum(a, b) - self._tol, np.maximum(a, b) + self._tol
 
     @cached_property
     def _edge_tree(self) -> shapely.STRtree:
@@ -355,20 +363,38 @@ class SimpleEdgeRule:
 
     @cached_property
     def _edge_grid(self) -> tuple[np.ndarray, float, np.ndarray]:
-        """A coarse raster of the cells that some box of :attr:`_edge_boxes` meets, as a summed-area table:
-        (origin, cell side, table). See :meth:`_may_meet_edges`."""
-        lo, hi = self._edge_boxes
+        """A raster of the cells that hold a point within tol of some region boundary, as a summed-area
+        table: (origin, cell side, table). See :meth:`_may_meet_edges`.
+
+        Each boundary edge is sampled at a spacing of at most a quarter cell and the cell of every sample
+        is marked together with its eight neighbours. A point z within tol of the edge is within a quarter
+        cell plus tol (far less than a cell) of some sample, so its cell index differs from the sample's
+        by at most one on each axis (the map from a coordinate to its cell is monotone and rounds by far
+        less than a cell): z's cell is marked. Slanted edges mark only the cells along them, not their
+        whole bounding box, so segments beside a long diagonal boundary are screened out too.
+        """
+        a, b = self._edge_ends
         origin = self.map.bounds[:2, 0].astype(float)
         side = float(np.max(self.map.bounds[:2, 1] - self.map.bounds[:2, 0])) / _GRID_CELLS
         shape = np.ceil((self.map.bounds[:2, 1] - self.map.bounds[:2, 0]) / side).astype(np.intp) + 1
-        c0, c1 = self._grid_cells(lo, origin, side, shape), self._grid_cells(hi, origin, side, shape)
-        # Mark every cell of every box with a 2-D difference array (+1/-1 at its corners), then integrate.
-        diff = np.zeros((shape[0] + 1, shape[1] + 1), dtype=np.int64)
-        for dx, dy, sign in ((0, 0, 1), (1, 0, -1), (0, 1, -1), (1, 1, 1)):
-            np.add.at(diff, ((c1 if dx else c0)[:, 0] + dx, (c1 if dy else c0)[:, 1] + dy), sign)
-        marked = (diff.cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0).astype(np.int64)
-        table = np.zeros((shape[0] + 1, shape[1] + 1), dtype=np.int64)
-        table[1:, 1:] = marked.cumsum(axis=0).cumsum(axis=1)
+        marked = np.zeros((shape[0], shape[1]), dtype=bool)
+        # Samples per edge, both end points included; edges in blocks of a bounded number of samples.
+        steps = np.ceil(np.linalg.norm(b - a, axis=1) / (side / 4)).astype(np.int64) + 1
+        first = 0
+        while first < len(steps):
+            last = first + max(1, int(np.searchsorted(np.cumsum(steps[first:]), _GRID_SAMPLES, "right")))
+            edge, k = ranges(np.zeros(last - first, dtype=np.int64), steps[first:last])
+            t = k / np.maximum(steps[first:last][edge] - 1, 1)
+            pts = a[first:last][edge] + (b - a)[first:last][edge] * t[:, None]
+            cells = self._grid_cells(pts, origin, side, shape)
+            for dx, dy in itertools.product((-1, 0, 1), repeat=2):
+                marked[np.clip(cells[:, 0] + dx, 0, shape[0] - 1),
+                       np.clip(cells[:, 1] + dy, 0, shape[1] - 1)] = True
+            first = last
+        # int32: the table counts at most the raster's cells (about 2048² < 2³¹).
+        table = np.zeros((shape[0] + 1, shape[1] + 1), dtype=np.int32)
+        np.cumsum(marked, axis=0, dtype=np.int32, out=table[1:, 1:])
+        np.cumsum(table[1:, 1:], axis=1, out=table[1:, 1:])
         return origin, side, table
 
     @staticmethod
@@ -377,11 +403,12 @@ class SimpleEdgeRule:
         return np.clip(np.floor((xy - origin) / side), 0, shape - 1).astype(np.intp)
 
     def _may_meet_edges(self, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
-        """Whether the bounding box of each segment PQ may meet a box of :attr:`_edge_boxes`.
+        """Whether segment PQ may come within tol of some region boundary.
 
-        False only where it meets none, so where the edge tree's envelope query finds nothing: if two
-        closed boxes share a point x, the cell of x lies in both boxes' cell ranges, because the (rounded)
-        map from a coordinate to its cell is monotone; so the segment's cell range holds a marked cell.
+        False only where no point of the segment does (so where the exact ``dwithin`` test would reject
+        every region anyway): every point of the segment lies in its bounding box, whose cells are the
+        cell range tested here (the map from a coordinate to its cell is monotone), and every point within
+        tol of a boundary lies in a marked cell (:attr:`_edge_grid`).
         """
         origin, side, table = self._edge_grid
         shape = np.array(table.shape) - 1
@@ -461,8 +488,10 @@ class SimpleEdgeRule:
             reg = (key % len(self.map.regions)).astype(np.intp)
             lines = all_lines[seg]
         else:
-            # Few regions: bounding-box tests in numpy are cheaper than building every segment.
-            lo, hi = np.minimum(P, Q) - tol, np.maximum(P, Q) + tol
+            # Few regions: bounding-box tests in numpy are cheaper than building every segment. Only the
+            # segments the raster lets through can meet an edge box, and so pass the test below.
+            maybe = np.flatnonzero(self._may_meet_edges(P, Q))
+            lo, hi = np.minimum(P[maybe], Q[maybe]) - tol, np.maximum(P[maybe], Q[maybe]) + tol
             segs, regs = [np.zeros(0, dtype=np.intp)], [np.zeros(0, dtype=np.intp)]
             verts, offsets, counts = self._edge_sets[:3]
             for k, bb in enumerate(self.map._box_array):
@@ -476,7 +505,7 @@ class SimpleEdgeRule:
                     ((hi[c[i:i + step], None, 0] >= elo[:, 0]) & (lo[c[i:i + step], None, 0] <= ehi[:, 0])
                      & (hi[c[i:i + step], None, 1] >= elo[:, 1]) & (lo[c[i:i + step], None, 1] <= ehi[:, 1])
                      ).any(axis=1) for i in range(0, c.size, step)])
-                c = c[keep]
+                c = maybe[c[keep]]
                 segs.append(c)
                 regs.append(np.full(c.size, k))
             seg, reg = np.concatenate(segs), np.concatenate(regs)
