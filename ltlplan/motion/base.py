@@ -162,11 +162,14 @@ def euclidean_pairs(points: np.ndarray, start: int, radius: float) -> tuple[np.n
     """
     points = np.asarray(points, dtype=float)
     new = points[start:]
-    new_tree = cKDTree(new)
+    # Sliding-midpoint trees (balanced_tree=False) build in about half the time of median splits and find
+    # the same pairs; the builder sorts the edge list afterwards, so the order pairs come in is irrelevant.
+    new_tree = cKDTree(new, balanced_tree=False)
     pairs = new_tree.query_pairs(radius, output_type="ndarray").astype(np.intp).reshape(-1, 2) + start
     if start > 0:
         # Old-new pairs; old-old pairs were checked in earlier batches. query_pairs gives i < j already.
-        cross = cKDTree(points[:start]).sparse_distance_matrix(new_tree, radius, output_type="ndarray")
+        cross = cKDTree(points[:start], balanced_tree=False).sparse_distance_matrix(new_tree, radius,
+                                                                                   output_type="ndarray")
         outer = np.stack([cross["i"].astype(np.intp), cross["j"].astype(np.intp) + start], axis=1)
         pairs = np.concatenate([outer, pairs])
     return pairs[:, 0], pairs[:, 1]
