@@ -253,6 +253,8 @@ def product_arrays(
     label_index = np.asarray(label_index, dtype=np.int64)
     edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     lengths = np.asarray(edge_lengths, dtype=np.float64)
+    index_type = np.int32 if N * Q < 2**31 - 1 else np.int64
+
     # From here on vertices are their ranks in the local order (module docstring); ``order`` maps back.
     order: np.ndarray | None = None
     vertex_rank: np.ndarray | None = None
@@ -276,41 +278,76 @@ def product_arrays(
     del tail, head, weight
     t_graph.sort_indices()
     t_ptr, t_head, t_weight = t_graph.indptr, t_graph.indices, t_graph.data
-    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending.
-    succ_count = transitions.sum(axis=2).astype(np.int64)
+    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending. Small dtypes
+    # for the per-T-edge arrays: they are the peak of the construction's memory.
+    succ_count = transitions.sum(axis=2).astype(np.min_scalar_type(Q))
     width = int(succ_count.max()) if succ_count.size else 0
-    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=np.int64)
+    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=index_type)
     l_idx, q_idx, q2_idx = np.nonzero(transitions)
-    flat_count = succ_count.ravel()
+    flat_count = succ_count.ravel().astype(np.int64)
     rank = np.arange(len(l_idx)) - (np.cumsum(flat_count) - flat_count)[l_idx * Q + q_idx]
     moves[l_idx, q_idx, rank] = q2_idx
+    head_label = label_index[t_head].astype(np.min_scalar_type(max(n_labels - 1, 0)))
+    edge_tail = np.repeat(np.arange(N, dtype=index_type), np.diff(t_ptr))
+
+    def moves_per_edge(q: int, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Moves from q per T edge (in T's CSR order), and their running total (length E + 1)."""
+        counts = succ_count[labels, q]
+        cum = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, dtype=np.int64, out=cum[1:])
+        return counts, cum
+
+    # Product row (x, q) holds, for each T edge x -> y in order, the moves q -> q2 reading J(y), q2
+    # ascending: its columns y * Q + q2 come out sorted without any sort.
+    row_len = np.zeros((N, Q), dtype=np.int64)
+    for q in range(Q):
+        _, cum = moves_per_edge(q, head_label)
+        row_len[:, q] = cum[t_ptr[1:]] - cum[t_ptr[:-1]]
+    indptr = np.concatenate([[0], np.cumsum(row_len.ravel())]).astype(index_type)
+    nnz = int(indptr[-1])
+    indices = np.empty(nnz, dtype=index_type)
+    data = np.empty(nnz)
+    rows_start = indptr[:-1].reshape(N, Q)
+    for q in range(Q):
+        counts, cum = moves_per_edge(q, head_label)
+        # Where each T edge's moves start: the row's start plus the moves of the row's earlier edges.
+        base = cum[:-1]
+        base -= cum[t_ptr[:-1]][edge_tail]
+        base += rows_start[edge_tail, q]
+        for t in range(width):
+            sel = np.flatnonzero(counts > t)
+            if len(sel) == 0:
+                break
+            at = base[sel] + t
+            indices[at] = t_head[sel].astype(index_type) * Q + moves[head_label[sel], q, t]
+            data[at] = t_weight[sel]
+        del counts, cum, base
+    del t_graph, t_ptr, t_head, t_weight, head_label, edge_tail
     if N > 0:
         enabled = np.nonzero(transitions[label_index[x0], automaton_initial])[0]
         initial_global = x0 * Q + enabled.astype(np.int64)
     else:
         initial_global = np.zeros(0, dtype=np.int64)
-
-    # The reachable part, found and written without building the rest (compiled loops, see
-    # :mod:`ltlplan.planning._kernels` for why the rows come out sorted).
-    from ltlplan.planning import _kernels
-
-    reached = _kernels.reachable_states(t_ptr, t_head, label_index, moves, succ_count, initial_global, Q)
-    states = np.flatnonzero(reached).astype(np.int64)
-    del reached
-    local = np.full(N * Q, -1, dtype=np.int32 if N * Q < 2**31 - 1 else np.int64)
-    local[states] = np.arange(len(states))
-    indptr = np.zeros(len(states) + 1, dtype=np.int64)
-    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
-                          np.zeros(0, dtype=local.dtype), np.zeros(0))
-    nnz = int(indptr[-1])
-    # int32 indices where they fit (half the memory); indptr must have the same type (scipy would copy).
-    index_type = np.int32 if max(nnz, N * Q) < 2**31 - 1 else np.int64
-    indices = np.empty(nnz, dtype=index_type)
-    data = np.empty(nnz)
-    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
-                          indices, data)
-    graph = sp.csr_matrix((data, indices, indptr.astype(index_type)), shape=(len(states), len(states)))
-    del t_graph, t_ptr, t_head, t_weight, indices, data
+    full = sp.csr_matrix((data, indices, indptr), shape=(N * Q, N * Q))
+    reached = np.zeros(N * Q, dtype=bool)
+    for s in initial_global:
+        if not reached[s]:
+            reached[csgraph.breadth_first_order(full, int(s), return_predecessors=False)] = True
+    states = np.nonzero(reached)[0].astype(np.int64)
+    local = np.full(N * Q, -1, dtype=index_type)
+    local[states] = np.arange(len(states), dtype=index_type)
+    if len(states) == N * Q:
+        graph = full
+    else:
+        # The reached set is closed under successors: keeping its rows keeps every edge among them, and
+        # the renumbering is increasing, so each row stays sorted.
+        keep = np.repeat(reached, np.diff(indptr))
+        kept_len = np.diff(indptr)[states]
+        graph = sp.csr_matrix((data[keep], local[indices[keep]],
+                               np.concatenate([[0], np.cumsum(kept_len)]).astype(index_type)),
+                              shape=(len(states), len(states)))
+        del keep
+    del full, data, indices
     initial = local[initial_global].astype(np.int64)
     if order is not None:
         states = order[states // Q] * Q + states % Q  # ranks back to T's own vertex numbers
