@@ -4,12 +4,15 @@ Known answers first (hand-checked segments on fig1 and small maps), then the bat
 exact scalar reference on random maps, with end points on region vertices, edges and faces.
 """
 
+from unittest import mock
+
 import numpy as np
 import pytest
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ltlplan.world import simple_edges
 from ltlplan.world.regions import Region, RegionMap
 
 UNIT2 = np.array([[0.0, 1.0], [0.0, 1.0]])
@@ -270,6 +273,9 @@ def test_batch_equals_scalar_2d(m, seed):
     np.testing.assert_array_equal(m.simple_edges(P, Q), ref)
     # On exactly representable maps the vectorized path alone is exact, without the exact fallback.
     np.testing.assert_array_equal(m._edge_rule.simple_edges(P, Q, exact_fallback=False), ref)
+    # The same with the raster screen on, as it is for large batches.
+    with mock.patch.object(simple_edges, "_GRID_MIN_SEGMENTS", 0):
+        np.testing.assert_array_equal(m._edge_rule.simple_edges(P, Q, exact_fallback=False), ref)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -263,17 +263,20 @@ def product_arrays(
         order = spatial_order(np.asarray(points, dtype=np.float64).reshape(N, -1))
         vertex_rank = np.empty(N, dtype=np.int64)
         vertex_rank[order] = np.arange(N)
-        edges = vertex_rank[edges]
         label_index = label_index[order]
         x0 = int(vertex_rank[0])
+    # The edges' end points as ranks (no relabelled copy of the whole edge list: it is the memory peak).
+    first, second = (edges[:, 0], edges[:, 1]) if vertex_rank is None else \
+        (vertex_rank[edges[:, 0]], vertex_rank[edges[:, 1]])
 
     # T's directed adjacency in CSR order, columns ascending.
     if directed:
-        tail, head, weight = edges[:, 0], edges[:, 1], lengths
+        tail, head, weight = first, second, lengths
     else:
-        tail = np.concatenate([edges[:, 1], edges[:, 0]])
-        head = np.concatenate([edges[:, 0], edges[:, 1]])
+        tail = np.concatenate([second, first])
+        head = np.concatenate([first, second])
         weight = np.concatenate([lengths, lengths])
+    del first, second
     t_graph = sp.coo_matrix((weight, (tail, head)), shape=(N, N)).tocsr()
     del tail, head, weight
     t_graph.sort_indices()

@@ -49,6 +49,8 @@ _CHUNK_ELEMENTS = 1 << 22
 _GRID_CELLS = 2048
 # Boundary samples per block while the raster is marked (bounds its temporary memory).
 _GRID_SAMPLES = 1 << 21
+# Segments in one batch from which the few-regions path screens them with the raster first.
+_GRID_MIN_SEGMENTS = 1 << 16
 # From this many 2-D regions on, candidate pairs come from an STRtree instead of a loop over regions.
 TREE_MIN_REGIONS = 32
 
@@ -489,8 +491,12 @@ class SimpleEdgeRule:
             lines = all_lines[seg]
         else:
             # Few regions: bounding-box tests in numpy are cheaper than building every segment. Only the
-            # segments the raster lets through can meet an edge box, and so pass the test below.
-            maybe = np.flatnonzero(self._may_meet_edges(P, Q))
+            # segments the raster lets through can come near a boundary, and so pass the tests below; a
+            # small batch skips the raster (building it once costs more than it saves there).
+            if n_seg >= _GRID_MIN_SEGMENTS:
+                maybe = np.flatnonzero(self._may_meet_edges(P, Q))
+            else:
+                maybe = np.arange(n_seg)
             lo, hi = np.minimum(P[maybe], Q[maybe]) - tol, np.maximum(P[maybe], Q[maybe]) + tol
             segs, regs = [np.zeros(0, dtype=np.intp)], [np.zeros(0, dtype=np.intp)]
             verts, offsets, counts = self._edge_sets[:3]
