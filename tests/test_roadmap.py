@@ -252,13 +252,18 @@ def test_same_seed_same_roadmap_different_seed_different():
     assert not np.array_equal(a.points, c.points)
 
 
-def test_uniform_samples_cover_d_and_stay_inside_it():
-    region_map = unit_map(initial=(-1.0, 2.0), bounds=[[-1.0, 3.0], [2.0, 2.5]])
+@pytest.mark.parametrize("bounds", [
+    [[-1.0, 3.0], [2.0, 2.5]],   # fl(fl(hi - lo) + lo) = hi on both axes: draws are not re-checked
+    [[-0.1, 0.3], [-3.7, 1.1]],  # that sum rounds above hi: every draw goes through the validity check
+])
+def test_uniform_samples_cover_d_and_stay_inside_it(bounds):
+    (x_lo, x_hi), (y_lo, y_hi) = bounds
+    region_map = unit_map(initial=(x_lo, y_lo), bounds=bounds)
     ts = build_roadmap(region_map, 4000, 0.05, seed=1)
     pts = ts.points[1:]
-    assert ((pts >= [-1.0, 2.0]) & (pts <= [3.0, 2.5])).all()
+    assert ((pts >= [x_lo, y_lo]) & (pts <= [x_hi, y_hi])).all()
     # Uniform over D: each quarter of each axis gets about a quarter of the samples.
-    for axis, (lo, hi) in enumerate([(-1.0, 3.0), (2.0, 2.5)]):
+    for axis, (lo, hi) in enumerate(bounds):
         counts = np.histogram(pts[:, axis], bins=4, range=(lo, hi))[0]
         assert np.all(np.abs(counts - 1000) < 150)
 

@@ -319,10 +319,10 @@ class _FeedSampler(ob.ValidStateSampler):
         self._rng = ou.RNG(seed)  # a local seed: deterministic whatever else in the process uses OMPL
         uniform = self._rng.uniformReal
         valid = checker.valid_values
-        # OMPL draws (hi − lo)·u + lo with u in [0, 1). Rounding is monotone, so a draw lies in
-        # [lo, fl(fl(hi − lo) + lo)]; where that end is at most hi on every position axis, every uniform draw
-        # is inside D and needs no check (about a microsecond per sample at a million samples). Queued
-        # points are always checked.
+        # OMPL draws (hi − lo)·u + lo with 0 <= u <= 1 (std::uniform_real_distribution, which can round
+        # to 1). Rounding is monotone, so a draw lies in [lo, fl(fl(hi − lo) + lo)], fused multiply-add or
+        # not; where that end is at most hi on every position axis, every uniform draw is inside D and needs
+        # no check (about a microsecond per sample at a million samples). Queued points are always checked.
         draws_inside = all((hi - lo) + lo <= hi for lo, hi in bounds[:len(spec.bounds)])
         # The batch in progress: queue (popped from the end), drawn points, [attempts, target, limit], stop.
         queue: list[list[float]] = []
