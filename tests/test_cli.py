@@ -219,3 +219,23 @@ def test_help_loads_neither_spot_nor_ompl():
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('spot', 'ompl')))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout + result.stderr
+
+
+def test_an_interrupt_held_during_the_engine_imports_wins_over_a_later_error():
+    """An interrupt recorded while the engines import ends the run as interrupted even if the block then
+    fails in another way, and the previous SIGINT handler is back afterwards."""
+    import os
+    import signal
+
+    from ltlplan.cli import _interrupts_held
+
+    before = signal.getsignal(signal.SIGINT)
+    record: list[int] = []
+    with pytest.raises(KeyboardInterrupt), _interrupts_held(record):
+        os.kill(os.getpid(), signal.SIGINT)
+        raise ImportError("an engine failed after the interrupt")
+    assert record == [signal.SIGINT]
+    assert signal.getsignal(signal.SIGINT) is before
+    with _interrupts_held(record):  # nothing new: the block ends normally
+        pass
+

@@ -429,6 +429,7 @@ def test_product_graph_is_exactly_the_reachable_brute_force_product(case, direct
     expected_local = np.full(n * Q, -1)
     expected_local[product.states] = np.arange(product.num_states)
     assert product.local_index(every // Q, every % Q).tolist() == expected_local.tolist()
+    assert product.local_index([n, -1, 0, 0], [0, 0, Q, -1]).tolist() == [-1, -1, -1, -1]  # no such pair
     graph = product.graph
     assert graph.has_canonical_format
     got = {(int(product.states[u]), int(product.states[v])): float(graph[u, v])

@@ -306,6 +306,33 @@ def test_edge_raster_never_screens_out_a_segment_near_a_boundary(m, seed, scale)
     assert screened.any() and near.any()  # the test exercises both sides
 
 
+def test_edge_raster_of_a_region_far_larger_than_the_map_is_clipped_and_conservative():
+    """A region reaching far beyond D is sampled only near D (its edges clipped to D grown by a cell):
+    still no segment near its boundary is screened out."""
+    # One long slanted edge, from (-2000, 0.5) to (4000, 0.3), crosses D.
+    big = Region.from_polygon("T", {"a"}, [[-2000.0, 0.5], [4000.0, 0.3], [0.0, 3000.0]])
+    m = RegionMap(UNIT2, np.zeros(2), (big, Region.from_box("B", {"b"}, [[0.7, 0.9], [0.7, 0.9]])))
+    rule = m._edge_rule
+    rng = np.random.default_rng(3)
+    # Points on that edge inside D, nudged by a fraction of tol to a few tol.
+    x = rng.random(20000)
+    P = np.column_stack([x, 0.5 - 0.2 * (x + 2000.0) / 6000.0])
+    P = np.clip(P + rng.choice([-3, -0.5, 0.5, 3], P.shape) * rule._tol, 0, 1)
+    Q = np.clip(P + (rng.random(P.shape) - 0.5) * 1e-3, 0, 1)
+    lines = shapely.linestrings(np.stack([P, Q], axis=1))
+    near = shapely.dwithin(big.geometry.boundary, lines, rule._tol)
+    assert near.any()
+    assert not (near & ~rule._may_meet_edges(P, Q)).any()
+    # The clipped edges are exactly each edge's part in the box (against GEOS), so the sampling is bounded.
+    a, b = rule._edge_ends
+    lo, hi = np.array([-0.01, -0.01]), np.array([1.01, 1.01])
+    ca, cb = rule._clip_to_box(a, b, lo, hi)
+    box = shapely.box(*lo, *hi)
+    expected = sum(shapely.intersection(shapely.LineString([p, q]), box).length
+                   for p, q in zip(a, b, strict=True))
+    assert np.linalg.norm(cb - ca, axis=1).sum() == pytest.approx(expected, rel=1e-12, abs=1e-12)
+
+
 @st.composite
 def maps_3d(draw):
     """Non-overlapping boxes, one per cell of a 2 x 2 x 2 grid, on a 1/8 grid (full cells share faces)."""

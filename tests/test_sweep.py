@@ -347,3 +347,15 @@ def test_notebook_03_runs_from_a_copy_outside_the_repository(tmp_path, monkeypat
                    if o.output_type == "stream")
     assert "runs.csv columns: ['scenario', 'sampler', 'm', 'seed', 'found'" in text
     assert sorted(p.name for p in copy.iterdir()) == [NOTEBOOK.name]  # it wrote nothing beside itself
+
+
+def test_workers_load_the_engines_with_interrupts_ignored_then_restore_the_handler():
+    import signal
+
+    from ltlplan.experiments.sweep import _load_engines
+
+    before = signal.getsignal(signal.SIGINT)
+    _load_engines()
+    assert signal.getsignal(signal.SIGINT) is before
+    assert {"ompl", "spot"} <= set(sys.modules)
+

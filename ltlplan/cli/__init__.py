@@ -215,8 +215,9 @@ def _interrupts_held(record: list[int]) -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
-    if len(record) > before:
-        raise KeyboardInterrupt
+        if len(record) > before:
+            # Raised here, the interrupt also wins over an error the block raised after it arrived.
+            raise KeyboardInterrupt  # noqa: B012
 
 
 def _interrupted(is_program: bool) -> int:

@@ -334,6 +334,23 @@ def _as_case(case: SweepCase | str) -> SweepCase:
     return case if isinstance(case, SweepCase) else SweepCase.benchmark(case)
 
 
+def _load_engines() -> None:
+    """Start of a worker process: import OMPL and Spot with SIGINT ignored, then handle it as usual.
+
+    A Ctrl-C at a terminal reaches every worker too. One that lands while OMPL's compiled module
+    initializes becomes a C++ exception and aborts the worker with a core dump; ignored during the import,
+    it costs nothing, since the sweep's own process receives the same interrupt and stops the pool.
+    """
+    import signal
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ltlplan.automata
+        import ltlplan.roadmap.prm  # noqa: F401
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _check_ints(values: Iterable[object], name: str, low: int) -> list[int]:
     out = []
     for v in values:
@@ -441,7 +458,8 @@ def sweep(cases: Sequence[SweepCase | str], grid: Sequence[int], seeds: Iterable
         # whole sweep, so each worker imports them once.
         import multiprocessing
 
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_load_engines)
     rows: list[dict] = []
     full = {(c.name, s): 0 for c in resolved for s in samplers}  # consecutive all-success grid points
     try:

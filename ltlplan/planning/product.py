@@ -16,8 +16,10 @@ for every q in δ(q_init, J(x0)). Only the part reachable from them is kept, ren
 (Morton order of their coordinates, then q) when T's coordinates are known, and the global index
 otherwise: roadmap vertices come in sampling order, which is random in space, and every graph pass of
 the search (Dijkstra, strongly connected components, the transpose) then misses the cache on almost every
-edge; in curve order a vertex's neighbours are mostly near it in memory, which made those passes 2–4×
-faster at a million vertices. Only speed depends on the order: every result is stated on global indices.
+edge; in curve order a vertex's neighbours are mostly near it in memory, which made those passes 1.8–4.5×
+faster at a million vertices. Costs, bounds and certificates do not depend on the order, and every result
+is stated on global indices; the order only decides which of several equally cheap lassos is returned,
+and what a search stopped by its budget has found by then.
 The graph is written directly in canonical CSR form, without a sort: with x', y' the vertices' ranks in
 that order, row (x, q) lists T's edges x → y in increasing y' and, for each, the moves q → q2 reading
 J(y) in increasing q2, so its columns y' * Q + q2 increase; the reachable part keeps whole rows (the
@@ -72,6 +74,7 @@ import dataclasses
 import heapq
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -152,17 +155,25 @@ class ProductGraph:
     def local_index(self, ts_state: np.ndarray | int, automaton_state: np.ndarray | int) -> np.ndarray:
         """Return the local index of the product state(s) (x, q), −1 where not reachable."""
         Q = self.num_automaton_states
-        x = np.asarray(ts_state, dtype=np.int64)
-        glob = x * Q + np.asarray(automaton_state)
+        x, q = np.broadcast_arrays(np.asarray(ts_state, dtype=np.int64),
+                                   np.asarray(automaton_state, dtype=np.int64))
+        known = (x >= 0) & (x < self.num_ts_states) & (q >= 0) & (q < Q)
+        x, q = np.where(known, x, 0), np.where(known, q, 0)
+        glob = x * Q + q
         if self.num_states == 0:
             return np.full(np.shape(glob), -1, dtype=np.int64)
+        # The local order is increasing in (rank of x, q).
+        key = glob if self.vertex_rank is None else self.vertex_rank[x] * Q + q
+        pos = np.minimum(np.searchsorted(self._order_keys, key), self.num_states - 1)
+        return np.where(known & (self.states[pos] == glob), pos, -1)
+
+    @cached_property
+    def _order_keys(self) -> np.ndarray:
+        """(K,) increasing: the sort key of each local state, (rank of x) * Q + q."""
         if self.vertex_rank is None:
-            key, keys = glob, self.states
-        else:  # the local order is increasing in (rank of x, q)
-            key = self.vertex_rank[x] * Q + np.asarray(automaton_state)
-            keys = self.vertex_rank[self.states // Q] * Q + self.states % Q
-        pos = np.minimum(np.searchsorted(keys, key), self.num_states - 1)
-        return np.where(self.states[pos] == glob, pos, -1)
+            return self.states
+        Q = self.num_automaton_states
+        return self.vertex_rank[self.states // Q] * Q + self.states % Q
 
 
 def spatial_order(points: np.ndarray) -> np.ndarray:
@@ -265,7 +276,7 @@ def product_arrays(
         vertex_rank[order] = np.arange(N)
         label_index = label_index[order]
         x0 = int(vertex_rank[0])
-    # The edges' end points as ranks (no relabelled copy of the whole edge list: it is the memory peak).
+    # The edges' end points as ranks, one array per end (freed once the adjacency's arrays are built).
     first, second = (edges[:, 0], edges[:, 1]) if vertex_rank is None else \
         (vertex_rank[edges[:, 0]], vertex_rank[edges[:, 1]])
 

@@ -297,8 +297,9 @@ class _SimpleEdgeValidator(ob.MotionValidator):
 class _FeedSampler(ob.ValidStateSampler):
     """OMPL valid-state sampler behind PRM: hands out queued points, else draws uniformly with OMPL's RNG.
 
-    Every state it returns has passed the validity checker and is recorded in ``drawn``, in the order PRM
-    receives them, so the builder knows its vertices without asking PRM.
+    Every state it returns is valid (queued points pass the validity checker; uniform draws are checked
+    too unless rounding keeps every draw inside D, see below) and is recorded in ``drawn``, in the order
+    PRM receives them, so the builder knows its vertices without asking PRM.
 
     Speed: :meth:`sample` is the one Python call PRM makes per sample, about 10⁶ of them for a large
     roadmap, so its body is a closure over local variables (no attribute look-ups on this nanobind object)

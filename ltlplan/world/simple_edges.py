@@ -380,6 +380,7 @@ class SimpleEdgeRule:
         side = float(np.max(self.map.bounds[:2, 1] - self.map.bounds[:2, 0])) / _GRID_CELLS
         shape = np.ceil((self.map.bounds[:2, 1] - self.map.bounds[:2, 0]) / side).astype(np.intp) + 1
         marked = np.zeros((shape[0], shape[1]), dtype=bool)
+        a, b = self._clip_to_box(a, b, origin - side, self.map.bounds[:2, 1] + side)
         # Samples per edge, both end points included; edges in blocks of a bounded number of samples.
         steps = np.ceil(np.linalg.norm(b - a, axis=1) / (side / 4)).astype(np.int64) + 1
         first = 0
@@ -398,6 +399,31 @@ class SimpleEdgeRule:
         np.cumsum(marked, axis=0, dtype=np.int32, out=table[1:, 1:])
         np.cumsum(table[1:, 1:], axis=1, out=table[1:, 1:])
         return origin, side, table
+
+    @staticmethod
+    def _clip_to_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """The parts of the segments a–b inside the box [lo, hi] (Liang–Barsky); segments that miss it are
+        dropped.
+
+        The raster only needs boundary points within tol of D, and this box is D grown by a whole cell, so
+        the rounding of the clipped end points cannot lose one; a region far larger than D then costs no
+        more samples than its part near D.
+        """
+        d = b - a
+        t0, t1 = np.zeros(len(a)), np.ones(len(a))
+        for axis in range(a.shape[1]):
+            p = d[:, axis]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                at_lo = (lo[axis] - a[:, axis]) / p
+                at_hi = (hi[axis] - a[:, axis]) / p
+            t0 = np.maximum(t0, np.where(p > 0, at_lo, np.where(p < 0, at_hi, -np.inf)))
+            t1 = np.minimum(t1, np.where(p > 0, at_hi, np.where(p < 0, at_lo, np.inf)))
+            # Parallel to this axis and outside the slab: nothing of the segment is in the box.
+            t1 = np.where((p == 0) & ((a[:, axis] < lo[axis]) | (a[:, axis] > hi[axis])), -1.0, t1)
+        keep = t0 <= t1
+        a, d, t0, t1 = a[keep], d[keep], t0[keep], t1[keep]
+        return a + t0[:, None] * d, a + t1[:, None] * d
 
     @staticmethod
     def _grid_cells(xy: np.ndarray, origin: np.ndarray, side: float, shape: np.ndarray) -> np.ndarray:
@@ -477,8 +503,9 @@ class SimpleEdgeRule:
             # Candidates from a tree of boundary edges (each box grown by tol), not of whole regions: a
             # large region (a wall around the map) would make every segment a candidate. The exact
             # test below runs on the prepared boundaries (the tree's own predicate would prepare the
-            # short segments instead). Segments far from every edge (by a raster of the edge boxes) are
-            # never built: the tree would find nothing for them.
+            # short segments instead). Segments that the raster of cells near the boundaries screens out
+            # are never built: no point of theirs comes within tol of a boundary, so the exact test below
+            # would reject every region for them.
             maybe = np.flatnonzero(self._may_meet_edges(P, Q))
             all_lines = np.empty(n_seg, dtype=object)
             if maybe.size:
