@@ -26,7 +26,6 @@ import argparse
 import contextlib
 import importlib
 import os
-import signal
 import sys
 import threading
 import traceback
@@ -46,7 +45,7 @@ from ltlplan.cli.common import (
     Parser,
     silence,
 )
-from ltlplan.cli.outputs import Outputs
+from ltlplan.cli.outputs import Outputs, sigint_handled_by
 from ltlplan.errors import AbstractionWarning, InputError, PrecisionWarning
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NOT_FOUND", "EXIT_OK", "build_parser",
@@ -168,19 +167,12 @@ def _interrupts_recorded(record: list[int]) -> Iterator[None]:
     Library code that catches every exception (a bare ``except:`` around an optional import) can swallow
     the KeyboardInterrupt; the record still makes the run end as interrupted, with nothing written.
     """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
     def handler(signum: int, frame: object) -> None:
         record.append(signum)
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
+    with sigint_handled_by(handler):
         yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
@@ -207,14 +199,13 @@ def _interrupts_held(record: list[int]) -> Iterator[None]:
     the block ran to its end and then the interrupt was raised
     """
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield  # no handler can be set here, so nothing can be held
         return
     before = len(record)
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: record.append(signum))
     try:
-        yield
+        with sigint_handled_by(lambda signum, frame: record.append(signum)):
+            yield
     finally:
-        signal.signal(signal.SIGINT, previous)
         if len(record) > before:
             # Raised here, the interrupt also wins over an error the block raised after it arrived.
             raise KeyboardInterrupt  # noqa: B012

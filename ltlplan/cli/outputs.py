@@ -33,6 +33,7 @@ The module is a little over 500 lines because every write of the command line, w
 
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import io
 import json
@@ -110,16 +111,25 @@ def _umask() -> int:
 
 
 @contextmanager
-def _interrupts_ignored() -> Iterator[None]:
-    """Ignore SIGINT while the block runs (main thread only): the run it would stop is already complete."""
+def sigint_handled_by(handler: Callable[[int, Any], None]) -> Iterator[None]:
+    """Run the block with ``handler`` as the SIGINT handler, then restore the previous one.
+
+    Only the main thread may set signal handlers; elsewhere the block runs with the handler it has. The
+    command line's interrupt policies (ignored, recorded, held) are all this one mechanism.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: None)
+    previous = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def _interrupts_ignored() -> contextlib.AbstractContextManager[None]:
+    """Ignore SIGINT while the block runs (main thread only): the run it would stop is already complete."""
+    return sigint_handled_by(lambda signum, frame: None)
 
 
 class Outputs:
