@@ -300,17 +300,11 @@ class SimpleEdgeRule:
     def _edge_sets(self):
         """2-D: every region's vertices (concatenated, with offsets) and its boundary split by direction:
         without vertical edges, without horizontal edges, and the slanted edges alone."""
-        verts: list[np.ndarray] = []
         no_vertical: list[shapely.Geometry] = []
         no_horizontal: list[shapely.Geometry] = []
         slanted: list[shapely.Geometry] = []
-        ends = []
-        for geom in self.map._geometries:
-            rings = [np.asarray(r.coords) for r in [geom.exterior, *geom.interiors]]
-            a = np.concatenate([r[:-1] for r in rings])
-            b = np.concatenate([r[1:] for r in rings])
-            verts.append(a)
-            ends.append((a, b))
+        ends = self._region_edge_ends
+        verts = [a for a, _ in ends]
         # A slanted edge that two regions have exactly (same end points) is one shared boundary: no sliver
         # can hide between them, so it does not count towards "two slanted boundaries at one crossing".
         shared = self._exactly_shared(ends)
@@ -339,17 +333,22 @@ class SimpleEdgeRule:
         return np.repeat(np.arange(len(self.map.regions)), self._edge_sets[2])
 
     @cached_property
-    def _edge_ends(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every boundary edge as its two end points (vertex i, the ring's next vertex), region by region."""
-        a, b = [], []
+    def _region_edge_ends(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per region, its boundary edges as two (k, 2) arrays of end points: vertex i of each ring (the
+        exterior, then the holes) and the ring's next vertex."""
+        ends = []
         for geom in self.map._geometries:
-            for ring in [geom.exterior, *geom.interiors]:
-                xy = np.asarray(ring.coords)
-                a.append(xy[:-1])
-                b.append(xy[1:])
-        if not a:
+            rings = [np.asarray(r.coords) for r in [geom.exterior, *geom.interiors]]
+            ends.append((np.concatenate([r[:-1] for r in rings]), np.concatenate([r[1:] for r in rings])))
+        return ends
+
+    @cached_property
+    def _edge_ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every boundary edge as its two end points, all regions in order (:attr:`_region_edge_ends`)."""
+        ends = self._region_edge_ends
+        if not ends:
             return np.zeros((0, 2)), np.zeros((0, 2))
-        return np.concatenate(a), np.concatenate(b)
+        return np.concatenate([a for a, _ in ends]), np.concatenate([b for _, b in ends])
 
     @cached_property
     def _edge_boxes(self) -> tuple[np.ndarray, np.ndarray]:
