@@ -25,8 +25,9 @@ def run_child(child: str, args: list[str], code: str | None = None) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def emit(title: str, table: str, rows: list[dict], json_path: str | None) -> None:
-    """Print the title and the markdown table; also write ``rows`` as JSON when a path is given."""
+def emit(title: str, table: str, rows: list[dict] | dict, json_path: str | None) -> None:
+    """Print the title and the markdown table; also write ``rows`` (a list of rows, or a mapping of such
+    lists) as JSON when a path is given."""
     print(f"{title}\n")
     print(table)
     if json_path:

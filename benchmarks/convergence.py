@@ -29,7 +29,7 @@ import json
 import sys
 from pathlib import Path
 
-from _fresh import run_child  # benchmarks/_fresh.py, beside this script
+from _fresh import emit, run_child  # benchmarks/_fresh.py, beside this script
 
 FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
 ROOT = Path(__file__).resolve().parent.parent
@@ -124,13 +124,10 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"m": m, "seed": seed} | run_one(args.scenario, m, seed, args.formula))
             print(f"m = {m:,} seed {seed}: cost {rows[-1]['cost']}", file=sys.stderr, flush=True)
     summary = summarize(rows)
-    print(f"{args.scenario}, formula `{args.formula}`, radius='auto' (PRM*, 1.1 × the bound)\n")
-    print(markdown(summary))
+    emit(f"{args.scenario}, formula `{args.formula}`, radius='auto' (PRM*, 1.1 × the bound)",
+         markdown(summary), {"rows": rows, "summary": summary}, args.json)
     if args.figure:
         figure(rows, summary, args.figure, f"{args.scenario}: {args.formula}, PRM* radius")
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"rows": rows, "summary": summary}, fh, indent=1)
     return 0
 
 
