@@ -471,3 +471,34 @@ def test_exactly_shared_slanted_edges_and_slivers(sliver):
     assert (len(calls) == 0) if not sliver else (len(calls) > 0)
     if not sliver:
         assert all(ref)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32), reach=st.floats(0.002, 0.1))
+def test_clear_of_boundaries_only_clears_boxes_inside_d_and_away_from_every_boundary(seed, reach):
+    from ltlplan.world.builtins import fig1 as builtin_fig1
+
+    fig1 = builtin_fig1()
+    rng = np.random.default_rng(seed)
+    points = rng.random((400, 2))
+    # Points on region boundaries, and at D's sides, are never cleared.
+    vertices = np.concatenate([np.asarray(g.exterior.coords) for g in fig1._geometries])
+    points = np.concatenate([points, vertices, [[0.0, 0.5], [1.0, 0.3]]])
+    flags = fig1.clear_of_boundaries(points, reach)
+    assert not flags[400:].any()
+    tol = 1e-9
+    boxes = shapely.box(points[:, 0] - reach, points[:, 1] - reach, points[:, 0] + reach, points[:, 1] + reach)
+    near = np.zeros(len(points), dtype=bool)
+    for boundary in shapely.boundary(fig1._geometries):
+        near |= shapely.dwithin(boxes, boundary, 4 * tol)
+    outside = ~shapely.contains_properly(shapely.box(2 * tol, 2 * tol, 1 - 2 * tol, 1 - 2 * tol), boxes)
+    assert not (flags & (near | outside)).any()
+    # Conservative, not vacuous: every box more than four raster cells from every boundary is cleared.
+    close = np.zeros(len(points), dtype=bool)
+    for boundary in shapely.boundary(fig1._geometries):
+        close |= shapely.dwithin(boxes, boundary, 4 / 2048)
+    assert flags[~close & ~outside].all()
+
+
+def test_clear_of_boundaries_is_false_off_the_plane(boxes3):
+    assert not boxes3.clear_of_boundaries(np.full((3, 3), 0.5), 0.01).any()

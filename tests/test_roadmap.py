@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 from ltlplan.errors import InputError
+from ltlplan.roadmap import prm
 from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
 from ltlplan.roadmap.transys import TransitionSystem
 from ltlplan.viz.roadmap import plot_roadmap
@@ -166,6 +167,45 @@ def test_growing_in_batches_checks_new_pairs_only_and_stays_exact(region_map, ba
     with RoadmapBuilder(region_map, radius) as one_shot:
         one_shot.add_points(ts.points[1:])
         np.testing.assert_array_equal(one_shot.edges, ts.edges)
+
+
+def _screened_and_full(region_map, samples, radius, seed, **kw):
+    """The roadmap built with the screen of pairs far from every boundary on every batch, and without it."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(prm, "_CLEAR_MIN_PAIRS", 0)
+        screened = build_roadmap(region_map, samples, radius, seed=seed, **kw)
+        patch.setattr(prm, "_CLEAR_MIN_PAIRS", 2**62)
+        full = build_roadmap(region_map, samples, radius, seed=seed, **kw)
+    return screened, full
+
+
+@SETTINGS
+@given(region_map=maps_2d(), samples=st.integers(50, 300), radius=st.floats(0.02, 0.2),
+       seed=st.integers(0, 2**32))
+def test_pairs_far_from_every_boundary_skip_the_test_and_give_the_same_edges(region_map, samples, radius,
+                                                                            seed):
+    radius *= float(np.min(region_map.bounds[:, 1] - region_map.bounds[:, 0]))
+    screened, full = _screened_and_full(region_map, samples, radius, seed)
+    np.testing.assert_array_equal(screened.edges, full.edges)
+    assert_roadmap_invariants(screened, region_map)
+
+
+def test_the_screen_clears_most_pairs_of_a_dense_roadmap_and_keeps_its_edges(fig1):
+    screened, full = _screened_and_full(fig1, 3000, 0.03, 5)
+    flags = fig1.clear_of_boundaries(screened.points, 0.03 * (1 + 1e-9))
+    e = screened.edges
+    assert (flags[e[:, 0]] | flags[e[:, 1]]).mean() > 0.5  # the screen is in use, not vacuous
+    np.testing.assert_array_equal(screened.edges, full.edges)
+
+
+@pytest.mark.parametrize("robot", ["dubins", "reeds-shepp"])
+def test_screened_car_roadmaps_equal_the_full_test_lengths_included(fig1, robot):
+    screened, full = _screened_and_full(fig1, 1500, 0.06, 2, robot=robot, turning_radius=0.01)
+    assert len(full.edges) > 1000
+    np.testing.assert_array_equal(screened.edges, full.edges)
+    np.testing.assert_array_equal(screened.edge_lengths, full.edge_lengths)
+    flags = fig1.clear_of_boundaries(screened.points[:, :2], 0.06)
+    assert flags.any() and not flags.all()
 
 
 def test_fig1_with_the_seeds_parameters_equals_brute_force(fig1):
@@ -343,7 +383,8 @@ def test_no_output_on_stderr_from_ompl_or_nanobind(tmp_path):
     script.write_text(textwrap.dedent("""
         import numpy as np
         from ltlplan.world.regions import Region, RegionMap
-        from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
+        from ltlplan.roadmap import prm
+from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
 
         region_map = RegionMap(bounds=np.array([[0.0, 1.0], [0.0, 1.0]]), initial=np.array([0.1, 0.1]),
                                regions=(Region.from_box("O", {"obstacle"}, [[0.3, 0.6], [0.3, 0.6]]),))

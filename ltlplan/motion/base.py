@@ -109,6 +109,19 @@ class MotionModel(ABC):
         as their costs. Models that compute both at once override it."""
         return self.edge_mask(region_map, starts, ends, radius), self.distance(starts, ends)
 
+    def check_clear_edges(self, starts: np.ndarray, ends: np.ndarray,
+                          radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`check_edges` for pairs whose path cannot meet a boundary: (edge or not, length) per row.
+
+        The builder calls it for the pairs with an end that
+        :meth:`~ltlplan.world.regions.RegionMap.clear_of_boundaries` clears for the radius: a path at most
+        r long stays within r of both its ends, so it lies in one region's interior and is simple, and
+        only the length rule and whatever the model rejects on its own are left. The default is the
+        length rule on :meth:`distance`; a model with rules of its own beyond the map overrides it.
+        """
+        lengths = self.distance(starts, ends)
+        return lengths <= radius, lengths
+
     @abstractmethod
     def sample_paths(self, starts: np.ndarray, ends: np.ndarray, spacing: float) -> list[np.ndarray]:
         """Return, per row, the path as a dense polyline of states at spacing ≤ ``spacing``; its first and

@@ -95,6 +95,16 @@ class CarLikeRobot(MotionModel):
 
     def check_edges(self, region_map: RegionMap, starts: np.ndarray, ends: np.ndarray,
                     radius: float) -> tuple[np.ndarray, np.ndarray]:
+        return self._check(region_map, starts, ends, radius)
+
+    def check_clear_edges(self, starts: np.ndarray, ends: np.ndarray,
+                          radius: float) -> tuple[np.ndarray, np.ndarray]:
+        # The length rule, a zero-length path and an unsettled tie are the car's own rejections.
+        return self._check(None, starts, ends, radius)
+
+    def _check(self, region_map: RegionMap | None, starts: np.ndarray, ends: np.ndarray,
+               radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """(edge, length) per row; without a map, the path is known to lie in one region's interior."""
         starts = np.asarray(starts, dtype=float).reshape(-1, 3)
         ends = np.asarray(ends, dtype=float).reshape(-1, 3)
         out = np.zeros(len(starts), dtype=bool)
@@ -106,7 +116,7 @@ class CarLikeRobot(MotionModel):
             if paths.unresolved is not None:  # a tie OMPL's curve did not settle: reject ([spec §2, §9])
                 ok &= ~paths.unresolved
             rows = np.flatnonzero(ok)
-            if rows.size:
+            if rows.size and region_map is not None:
                 sub = CurvePaths(starts=paths.starts[rows], turns=paths.turns[rows],
                                  lengths=paths.lengths[rows], rho=paths.rho, word=paths.word[rows],
                                  words=paths.words)

@@ -64,8 +64,9 @@ costs, a label per vertex, an automaton transition table); :func:`build_product`
 :class:`~ltlplan.roadmap.transys.TransitionSystem` to it. Other abstractions that need T × B (a lattice of
 cells, a guided sampler's coarse graph) call :func:`product_arrays` rather than building their own.
 
-This module imports numpy and scipy only. It is longer than most (about 680 lines): the product and
-the search belong together, since the search's bounds are stated on the product's arrays.
+This module imports numpy and scipy; the product's construction loops are compiled
+(:mod:`ltlplan.planning._kernels`, numba, loaded on first use). It is longer than most (about 700 lines):
+the product and the search belong together, since the search's bounds are stated on the product's arrays.
 """
 
 from __future__ import annotations
@@ -276,92 +277,50 @@ def product_arrays(
         vertex_rank[order] = np.arange(N)
         label_index = label_index[order]
         x0 = int(vertex_rank[0])
-    # The edges' end points as ranks, one array per end (freed once the adjacency's arrays are built).
-    first, second = (edges[:, 0], edges[:, 1]) if vertex_rank is None else \
+    # The edges' end points as ranks, one array per end (freed once the adjacency is built).
+    first, second = (edges[:, 0].copy(), edges[:, 1].copy()) if vertex_rank is None else \
         (vertex_rank[edges[:, 0]], vertex_rank[edges[:, 1]])
+    del edges
+    # Compiled loops (numba, loaded here on first use): see :mod:`ltlplan.planning._kernels`, which also
+    # says why the rows come out sorted.
+    from ltlplan.planning import _kernels
 
-    # T's directed adjacency in CSR order, columns ascending.
-    if directed:
-        tail, head, weight = first, second, lengths
-    else:
-        tail = np.concatenate([second, first])
-        head = np.concatenate([first, second])
-        weight = np.concatenate([lengths, lengths])
+    # T's directed adjacency in CSR order, heads ascending.
+    t_ptr, t_head, t_weight = _kernels.adjacency(N, first, second, lengths, directed, np.zeros(0, index_type))
     del first, second
-    t_graph = sp.coo_matrix((weight, (tail, head)), shape=(N, N)).tocsr()
-    del tail, head, weight
-    t_graph.sort_indices()
-    t_ptr, t_head, t_weight = t_graph.indptr, t_graph.indices, t_graph.data
-    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending. Small dtypes
-    # for the per-T-edge arrays: they are the peak of the construction's memory.
-    succ_count = transitions.sum(axis=2).astype(np.min_scalar_type(Q))
+    # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending.
+    succ_count = transitions.sum(axis=2).astype(np.int64)
     width = int(succ_count.max()) if succ_count.size else 0
-    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=index_type)
+    moves = np.zeros((n_labels, Q, max(width, 1)), dtype=np.int64)
     l_idx, q_idx, q2_idx = np.nonzero(transitions)
-    flat_count = succ_count.ravel().astype(np.int64)
+    flat_count = succ_count.ravel()
     rank = np.arange(len(l_idx)) - (np.cumsum(flat_count) - flat_count)[l_idx * Q + q_idx]
     moves[l_idx, q_idx, rank] = q2_idx
-    head_label = label_index[t_head].astype(np.min_scalar_type(max(n_labels - 1, 0)))
-    edge_tail = np.repeat(np.arange(N, dtype=index_type), np.diff(t_ptr))
-
-    def moves_per_edge(q: int, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Moves from q per T edge (in T's CSR order), and their running total (length E + 1)."""
-        counts = succ_count[labels, q]
-        cum = np.zeros(len(counts) + 1, dtype=np.int64)
-        np.cumsum(counts, dtype=np.int64, out=cum[1:])
-        return counts, cum
-
-    # Product row (x, q) holds, for each T edge x -> y in order, the moves q -> q2 reading J(y), q2
-    # ascending: its columns y * Q + q2 come out sorted without any sort.
-    row_len = np.zeros((N, Q), dtype=np.int64)
-    for q in range(Q):
-        _, cum = moves_per_edge(q, head_label)
-        row_len[:, q] = cum[t_ptr[1:]] - cum[t_ptr[:-1]]
-    indptr = np.concatenate([[0], np.cumsum(row_len.ravel())]).astype(index_type)
-    nnz = int(indptr[-1])
-    indices = np.empty(nnz, dtype=index_type)
-    data = np.empty(nnz)
-    rows_start = indptr[:-1].reshape(N, Q)
-    for q in range(Q):
-        counts, cum = moves_per_edge(q, head_label)
-        # Where each T edge's moves start: the row's start plus the moves of the row's earlier edges.
-        base = cum[:-1]
-        base -= cum[t_ptr[:-1]][edge_tail]
-        base += rows_start[edge_tail, q]
-        for t in range(width):
-            sel = np.flatnonzero(counts > t)
-            if len(sel) == 0:
-                break
-            at = base[sel] + t
-            indices[at] = t_head[sel].astype(index_type) * Q + moves[head_label[sel], q, t]
-            data[at] = t_weight[sel]
-        del counts, cum, base
-    del t_graph, t_ptr, t_head, t_weight, head_label, edge_tail
     if N > 0:
         enabled = np.nonzero(transitions[label_index[x0], automaton_initial])[0]
         initial_global = x0 * Q + enabled.astype(np.int64)
     else:
         initial_global = np.zeros(0, dtype=np.int64)
-    full = sp.csr_matrix((data, indices, indptr), shape=(N * Q, N * Q))
-    reached = np.zeros(N * Q, dtype=bool)
-    for s in initial_global:
-        if not reached[s]:
-            reached[csgraph.breadth_first_order(full, int(s), return_predecessors=False)] = True
-    states = np.nonzero(reached)[0].astype(np.int64)
+
+    # The reachable part, found and written without building the rest.
+    reached = _kernels.reachable_states(t_ptr, t_head, label_index, moves, succ_count, initial_global, Q)
+    states = np.flatnonzero(reached).astype(np.int64)
+    del reached
     local = np.full(N * Q, -1, dtype=index_type)
     local[states] = np.arange(len(states), dtype=index_type)
-    if len(states) == N * Q:
-        graph = full
-    else:
-        # The reached set is closed under successors: keeping its rows keeps every edge among them, and
-        # the renumbering is increasing, so each row stays sorted.
-        keep = np.repeat(reached, np.diff(indptr))
-        kept_len = np.diff(indptr)[states]
-        graph = sp.csr_matrix((data[keep], local[indices[keep]],
-                               np.concatenate([[0], np.cumsum(kept_len)]).astype(index_type)),
-                              shape=(len(states), len(states)))
-        del keep
-    del full, data, indices
+    indptr = np.zeros(len(states) + 1, dtype=np.int64)
+    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
+                          np.zeros(0, dtype=index_type), np.zeros(0))
+    nnz = int(indptr[-1])
+    if nnz >= 2**31 - 1:
+        index_type = np.int64  # scipy needs indptr and indices of one type
+        local = local.astype(index_type)
+    indices = np.empty(nnz, dtype=index_type)
+    data = np.empty(nnz)
+    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
+                          indices, data)
+    graph = sp.csr_matrix((data, indices, indptr.astype(index_type)), shape=(len(states), len(states)))
+    del t_ptr, t_head, t_weight, indices, data
     initial = local[initial_global].astype(np.int64)
     if order is not None:
         states = order[states // Q] * Q + states % Q  # ranks back to T's own vertex numbers

@@ -74,6 +74,8 @@ Robot = str | MotionModel
 
 # Segments per edge-check call: bounds the memory of the vectorized check.
 _CHECK_CHUNK = 1 << 17
+# Candidate pairs in one batch from which the pairs far from every boundary skip the geometric test.
+_CLEAR_MIN_PAIRS = 1 << 16
 # Bytes per expected edge, measured: the peak resident memory of roadmap + product + lasso search above
 # the interpreter's, divided by the edges (benchmarks/scale.py: 231 B at m = 10⁶ and 244 B at 3·10⁵ on
 # fig1, about 250 B on many_goals, for the report's formula, 4–5 product edges per roadmap edge). The
@@ -690,13 +692,17 @@ class RoadmapBuilder:
         ok = np.zeros(len(i), dtype=bool)
         keep_costs = self.robot.name != "point"  # the point robot's cost is the Euclidean length
         costs = np.zeros(len(i))
-        for lo in range(0, len(i), _CHECK_CHUNK):
-            hi = lo + _CHECK_CHUNK
-            starts, ends = self._points[i[lo:hi]], self._points[j[lo:hi]]
-            if keep_costs:
-                ok[lo:hi], costs[lo:hi] = self.robot.check_edges(self.region_map, starts, ends, self.radius)
-            else:
-                ok[lo:hi] = self.robot.edge_mask(self.region_map, starts, ends, self.radius)
+        clear = self._clear_pairs(i, j)
+        for rows, full in ((np.flatnonzero(clear), False), (np.flatnonzero(~clear), True)):
+            for lo in range(0, len(rows), _CHECK_CHUNK):
+                sel = rows[lo:lo + _CHECK_CHUNK]
+                starts, ends = self._points[i[sel]], self._points[j[sel]]
+                if not full:
+                    ok[sel], costs[sel] = self.robot.check_clear_edges(starts, ends, self.radius)
+                elif keep_costs:
+                    ok[sel], costs[sel] = self.robot.check_edges(self.region_map, starts, ends, self.radius)
+                else:
+                    ok[sel] = self.robot.edge_mask(self.region_map, starts, ends, self.radius)
         t4 = time.perf_counter()
         self._edge_blocks.append(np.stack([i[ok], j[ok]], axis=1))
         self._cost_blocks.append(costs[ok])
@@ -706,6 +712,22 @@ class RoadmapBuilder:
             self._seconds[key] += dt
         self._batches.append({"sampler": sampler_name, "points": count})
         return np.arange(start, start + count)
+
+    def _clear_pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Which candidate pairs have an end with nothing but one region's interior within r of it.
+
+        Such a pair's path, if it is an edge at all (at most r long), stays within r of that end, so the
+        map cannot reject it (:meth:`RegionMap.clear_of_boundaries`): the model's own rules decide it
+        (:meth:`MotionModel.check_clear_edges`). At large m that is almost every pair, and the geometric
+        test runs on the few near boundaries. A small batch is checked in full: the raster behind the
+        screen costs more to build than it saves there.
+        """
+        if len(i) < _CLEAR_MIN_PAIRS:
+            return np.zeros(len(i), dtype=bool)
+        # The relative slack covers the rounding of a length computed as at most r.
+        reach = self.radius * (1.0 + 1e-9)
+        flags = self.region_map.clear_of_boundaries(self.robot.positions(self._points, self.region_map), reach)
+        return flags[i] | flags[j]
 
     # -- results ---------------------------------------------------------------------------------------
 

@@ -359,3 +359,41 @@ class RegionMap:
         [False, True]
         """
         return self._edge_rule.simple_edges(starts, ends)
+
+    def clear_of_boundaries(self, points: np.ndarray, reach: float) -> np.ndarray:
+        """Return, per point, whether everything within ``reach`` of it is inside D and away from every
+        region boundary.
+
+        True means: the box of half-side ``reach`` around the point lies in D, more than twice the
+        rounding distance (1e-9 of D's size) inside its sides, and no point of the box comes within a few
+        times that distance of a region boundary. A path of length at most ``reach`` that starts or ends
+        at such a point never leaves the box, so it lies in the interior of one region (or in open free
+        space): it is simple ([spec §2]), for a segment and along a car's curve alike ([spec §9]), and
+        its two ends have the same label. The roadmap builder uses this to skip the geometric test for
+        the pairs with such an end, which at large m are almost all of them.
+
+        The test reads a raster of the cells near the boundaries (the one that screens segments in
+        :meth:`simple_edges`), so it is conservative: False near a boundary even where the box misses
+        it, and always False on maps that are not 2-D. A False never changes an answer; it only sends the
+        pair to the full test.
+
+        Parameters
+        ----------
+        points
+            (N, n) points.
+        reach
+            Half-side of the box around each point.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) bool.
+
+        Examples
+        --------
+        >>> m = RegionMap(np.array([[0.0, 1], [0, 1]]), np.zeros(2),
+        ...               (Region.from_box("O", {"obstacle"}, [[0.4, 0.6], [0.4, 0.6]]),))
+        >>> m.clear_of_boundaries([[0.2, 0.2], [0.5, 0.5], [0.39, 0.5], [0.001, 0.5]], 0.01).tolist()
+        [True, True, False, False]
+        """
+        return self._edge_rule.clear_of_boundaries(points, reach)

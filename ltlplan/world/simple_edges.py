@@ -368,10 +368,10 @@ class SimpleEdgeRule:
         table: (origin, cell side, table). See :meth:`_may_meet_edges`.
 
         Each boundary edge is sampled at a spacing of at most a quarter cell and the cell of every sample
-        is marked together with its eight neighbours. A point z within tol of the edge is within a quarter
-        cell plus tol (far less than a cell) of some sample, so its cell index differs from the sample's
-        by at most one on each axis (the map from a coordinate to its cell is monotone and rounds by far
-        less than a cell): z's cell is marked. Slanted edges mark only the cells along them, not their
+        is marked together with its eight neighbours. A point z within a quarter cell of the edge (so
+        certainly one within tol, or a few tol) is within three eighths of a cell of some sample, so its
+        cell index differs from the sample's by at most one on each axis (the map from a coordinate to
+        its cell is monotone and rounds by far less than a cell): z's cell is marked. Slanted edges mark only the cells along them, not their
         whole bounding box, so segments beside a long diagonal boundary are screened out too.
         """
         a, b = self._edge_ends
@@ -433,17 +433,41 @@ class SimpleEdgeRule:
         """Whether segment PQ may come within tol of some region boundary.
 
         False only where no point of the segment does (so where the exact ``dwithin`` test would reject
-        every region anyway): every point of the segment lies in its bounding box, whose cells are the
-        cell range tested here (the map from a coordinate to its cell is monotone), and every point within
-        tol of a boundary lies in a marked cell (:attr:`_edge_grid`).
+        every region anyway): every point of the segment lies in its bounding box, and
+        :meth:`_marked_in_boxes` is False only for boxes with no point within tol of a boundary.
+        """
+        return self._marked_in_boxes(np.minimum(P, Q), np.maximum(P, Q))
+
+    def _marked_in_boxes(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Whether the 2-D box [lo, hi] meets a marked cell of :attr:`_edge_grid`, per row.
+
+        The box's points lie in the cell range of its corners (the map from a coordinate to its cell is
+        monotone), and every point within a quarter cell of a boundary lies in a marked cell: a False means
+        that no point of the box comes within a quarter cell (far more than tol) of a region boundary.
         """
         origin, side, table = self._edge_grid
         shape = np.array(table.shape) - 1
-        c0 = self._grid_cells(np.minimum(P, Q), origin, side, shape)
-        c1 = self._grid_cells(np.maximum(P, Q), origin, side, shape) + 1
+        c0 = self._grid_cells(lo, origin, side, shape)
+        c1 = self._grid_cells(hi, origin, side, shape) + 1
         count = table[c1[:, 0], c1[:, 1]] - table[c0[:, 0], c1[:, 1]] - table[c1[:, 0], c0[:, 1]] \
             + table[c0[:, 0], c0[:, 1]]
         return count > 0
+
+    def clear_of_boundaries(self, points: np.ndarray, reach: float) -> np.ndarray:
+        """Per point x: whether the box of half-side ``reach`` around x lies in D, more than 2·tol inside
+        its sides, and no point of the box comes within a few tol of a region boundary (2-D maps; False in
+        other dimensions, where there is no raster). See :meth:`RegionMap.clear_of_boundaries
+        <ltlplan.world.regions.RegionMap.clear_of_boundaries>`."""
+        pts = np.asarray(points, dtype=float).reshape(-1, self.map.dim)
+        if self.map.dim != 2 or len(pts) == 0:
+            return np.zeros(len(pts), dtype=bool)
+        lo, hi = pts - reach, pts + reach
+        margin = 2.0 * self._tol
+        inside = np.all((lo >= self.map.bounds[:, 0] + margin) & (hi <= self.map.bounds[:, 1] - margin), axis=1)
+        out = np.zeros(len(pts), dtype=bool)
+        rows = np.flatnonzero(inside)
+        out[rows] = ~self._marked_in_boxes(lo[rows], hi[rows])
+        return out
 
     @staticmethod
     def _exactly_shared(ends: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
