@@ -475,3 +475,44 @@ def test_group_bound_equals_the_two_layer_walk_by_brute_force(case, data):
         want = min(dist[e] + min(plus[s, e] + D[e, p], D[s, e] + plus[e, p])
                    for s in sources.tolist() for e in range(len(members)))
         assert comp.lower[k] == pytest.approx(want, rel=1e-12)
+
+
+# -- the compiled Dijkstra against scipy's -----------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(n=st.integers(1, 40), density=st.floats(0.0, 0.4), integer_weights=st.booleans(),
+       zero_share=st.floats(0.0, 0.3), sources=st.integers(1, 4),
+       limit_quantile=st.sampled_from([None, 0.0, 0.5, 1.0]), seed=st.integers(0, 2**32 - 1))
+def test_shortest_paths_equal_scipys_distances_and_give_shortest_path_trees(n, density, integer_weights,
+                                                                           zero_share, sources,
+                                                                           limit_quantile, seed):
+    import scipy.sparse as sp
+
+    from ltlplan.planning import _kernels
+    from ltlplan.planning.product import shortest_paths
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random((n, n)) < density
+    # Small integer weights make ties everywhere; zero-weight edges are allowed (duplicate points).
+    weights = rng.integers(1, 4, (n, n)).astype(float) if integer_weights else rng.random((n, n)) + 0.01
+    weights[rng.random((n, n)) < zero_share] = 0.0
+    rows, cols = np.nonzero(mask)
+    graph = sp.csr_matrix((weights[rows, cols], (rows, cols)), shape=(n, n))
+    graph.sort_indices()
+    start = rng.choice(n, size=min(sources, n), replace=False)
+    full = csgraph.dijkstra(graph, indices=start, min_only=True)
+    finite = full[np.isfinite(full)]
+    limit = np.inf if limit_quantile is None else float(np.quantile(finite, limit_quantile))
+    expected = csgraph.dijkstra(graph, indices=start, min_only=True, limit=limit)
+    for kernel in (_kernels._search_prefetching, _kernels._search_plain):
+        dist, pred = kernel(graph.indptr, graph.indices, graph.data, start.astype(np.int64), limit, True)
+        np.testing.assert_array_equal(dist, expected)
+        # Every predecessor is an edge on a shortest path; sources and unreached states have none.
+        reached = np.flatnonzero(np.isfinite(dist) & (pred != _kernels.NO_PREDECESSOR))
+        assert set(np.flatnonzero(np.isfinite(dist))) == set(reached) | set(start.tolist())
+        assert (pred[start] == _kernels.NO_PREDECESSOR).all()
+        for v in reached:
+            u = pred[v]
+            assert dist[u] + graph[u, v] == dist[v] and mask[u, v]
+    np.testing.assert_array_equal(shortest_paths(graph, start, limit=limit)[0], expected)

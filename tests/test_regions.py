@@ -487,7 +487,8 @@ def test_clear_of_boundaries_only_clears_boxes_inside_d_and_away_from_every_boun
     flags = fig1.clear_of_boundaries(points, reach)
     assert not flags[400:].any()
     tol = 1e-9
-    boxes = shapely.box(points[:, 0] - reach, points[:, 1] - reach, points[:, 0] + reach, points[:, 1] + reach)
+    lo, hi = points - reach, points + reach
+    boxes = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
     near = np.zeros(len(points), dtype=bool)
     for boundary in shapely.boundary(fig1._geometries):
         near |= shapely.dwithin(boxes, boundary, 4 * tol)

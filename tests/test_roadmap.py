@@ -383,8 +383,7 @@ def test_no_output_on_stderr_from_ompl_or_nanobind(tmp_path):
     script.write_text(textwrap.dedent("""
         import numpy as np
         from ltlplan.world.regions import Region, RegionMap
-        from ltlplan.roadmap import prm
-from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
+        from ltlplan.roadmap.prm import RoadmapBuilder, build_roadmap
 
         region_map = RegionMap(bounds=np.array([[0.0, 1.0], [0.0, 1.0]]), initial=np.array([0.1, 0.1]),
                                regions=(Region.from_box("O", {"obstacle"}, [[0.3, 0.6], [0.3, 0.6]]),))

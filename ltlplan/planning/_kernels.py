@@ -1,6 +1,8 @@
-"""Compiled loops of the roadmap product: T's adjacency, the reachable part in one breadth-first pass, then
-the product's CSR rows.
+"""Compiled loops of the roadmap product and its search: T's adjacency, the product's reachable part and
+CSR rows, and Dijkstra's algorithm.
 
+The product
+-----------
 The product T × B of :mod:`ltlplan.planning.product` is never built in full. :func:`adjacency` sorts T's
 edges into rows (a counting sort by tail, then each short row by head); :func:`reachable_states` walks the
 product implicitly from the initial states, reading that adjacency and the automaton's move table; the
@@ -10,17 +12,43 @@ increasing q2. The columns of a row therefore increase (the numbering is increas
 closed under successors, so every column is a reached state), and the matrix comes out in canonical CSR
 form. Each pass looks at every reached (state, T edge) pair once and allocates only its outputs.
 
-Why compiled: the same construction in numpy (one masked pass per automaton state and per move) took 5.2
-of the 21 seconds of a plan at a million samples, mostly in temporaries of one 8-byte entry per T edge;
-these loops take about a second. numba is imported lazily, when the first product is built (``import
-ltlplan`` stays light), and ``cache=True`` keeps the machine code between runs, as for
+Shortest paths
+--------------
+:func:`shortest_paths` is Dijkstra's algorithm from a set of sources (the distance to the nearest one),
+with scipy's ``limit`` semantics (a state is reached iff its distance is at most the limit) and optional
+predecessors. It keeps a 4-ary heap with decrease-key (a position per state), which is correct for the
+non-negative weights of every graph the search builds: a state leaves the heap at its final distance, so
+each row is scanned once. The distances are the same sums in the same order of relaxation as any
+label-setting Dijkstra, so they equal scipy's bit for bit; where two paths are equally short, the
+predecessor may name either (both are shortest paths).
+
+The search is bound by memory latency (40 million edges at a million samples, visited in a
+data-dependent order). When a state first enters the heap, the kernel asks the processor to fetch its
+row (``llvm.prefetch``, a hint that never faults); it is scanned much later, by which time the row is in
+cache. With the hint one search takes about half of scipy's time on that graph (0.51 s against 0.97 s),
+without it about three quarters (0.72 s). The hint is emitted through a small numba intrinsic; if the
+installed llvmlite cannot compile it, the module falls back to the same kernel without it.
+
+Why compiled: the same product construction in numpy (one masked pass per automaton state and per move)
+took 5.2 of the 21 seconds of a plan at a million samples, mostly in temporaries of one 8-byte entry per
+T edge; these loops take about a second. numba is imported lazily, when the first product is built
+(``import ltlplan`` stays light), and ``cache=True`` keeps the machine code between runs, as for
 :mod:`ltlplan.mdp._kernels`.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
+import llvmlite.binding as llvm
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker, which the search's path walks also read
+_HEAP_ARITY = 4  # a 4-ary heap beat 2-, 8- and 16-ary ones and lazy deletion on the product at 10⁶
 
 
 @nb.njit(cache=True)
@@ -130,3 +158,152 @@ def product_rows(t_ptr, t_head, t_weight, label, moves, succ_count, states, loca
                     data[at + k] = w
             at += count
         indptr[i + 1] = at
+
+
+# -- shortest paths ------------------------------------------------------------------------------------
+
+# The prefetch intrinsic's name carries its pointer type: typed pointers up to LLVM 16, opaque after.
+_PREFETCH_NAME = "llvm.prefetch.p0" if llvm.llvm_version_info[0] >= 17 else "llvm.prefetch.p0i8"
+
+
+def _prefetch_typer(typingctx, arr, idx):  # pragma: no cover - compiled
+    """``_prefetch(arr, idx)``: hint the processor to load the cache line of ``arr[idx]`` (a read; keep it
+    in every cache level)."""
+    if not isinstance(arr, nb.types.Array) or not isinstance(idx, nb.types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        signature_ir = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, signature_ir, _PREFETCH_NAME)
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return nb.types.void(arr, idx), codegen
+
+
+_prefetch: Any = intrinsic(_prefetch_typer)  # called as _prefetch(arr, idx) in compiled code
+
+
+@nb.njit(cache=True, inline="always")
+def _sift_up(keys, nodes, slot, i, key, node):  # pragma: no cover - compiled
+    """Put (key, node) in the hole at heap position i and move it towards the root."""
+    while i > 0:
+        parent = (i - 1) // _HEAP_ARITY
+        if keys[parent] <= key:
+            break
+        keys[i] = keys[parent]
+        nodes[i] = nodes[parent]
+        slot[nodes[i]] = i
+        i = parent
+    keys[i] = key
+    nodes[i] = node
+    slot[node] = i
+
+
+@nb.njit(cache=True, inline="always")
+def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compiled
+    """Put (key, node) in the hole at the root and move it down."""
+    i = 0
+    while True:
+        child = _HEAP_ARITY * i + 1
+        if child >= size:
+            break
+        best, best_key = child, keys[child]
+        for c in range(child + 1, min(child + _HEAP_ARITY, size)):
+            if keys[c] < best_key:
+                best, best_key = c, keys[c]
+        if best_key >= key:
+            break
+        keys[i] = best_key
+        nodes[i] = nodes[best]
+        slot[nodes[i]] = i
+        i = best
+    keys[i] = key
+    nodes[i] = node
+    slot[node] = i
+
+
+@nb.njit(cache=True, inline="always")
+def _search(indptr, indices, data, sources, limit, want_pred, prefetch):  # pragma: no cover - compiled
+    n = indptr.size - 1
+    dist = np.full(n, np.inf)
+    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
+    keys = np.empty(n)
+    nodes = np.empty(n, dtype=np.int32)
+    slot = np.full(n, -1, dtype=np.int32)  # heap position of each state, -1 when not in the heap
+    size = 0
+    for s in sources:
+        if slot[s] < 0 and dist[s] != 0.0:
+            dist[s] = 0.0
+            _sift_up(keys, nodes, slot, size, 0.0, s)
+            size += 1
+    while size > 0:
+        u = nodes[0]
+        du = keys[0]
+        slot[u] = -1
+        size -= 1
+        if size > 0:
+            _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            nd = du + data[e]
+            if nd <= limit and dist[v] > nd:
+                dist[v] = nd
+                if want_pred:
+                    pred[v] = u
+                at = slot[v]
+                if at < 0:
+                    if prefetch:
+                        # The row is scanned when v leaves the heap, usually thousands of pops later.
+                        first, last = indptr[v], indptr[v + 1] - 1
+                        _prefetch(indices, first)
+                        _prefetch(indices, last)
+                        _prefetch(data, first)
+                        _prefetch(data, first + 8)
+                        _prefetch(data, last)
+                    _sift_up(keys, nodes, slot, size, nd, v)
+                    size += 1
+                else:
+                    _sift_up(keys, nodes, slot, at, nd, v)  # a smaller key only moves up
+    return dist, pred
+
+
+@nb.njit(cache=True)
+def _search_prefetching(indptr, indices, data, sources, limit, want_pred):  # pragma: no cover - compiled
+    return _search(indptr, indices, data, sources, limit, want_pred, True)
+
+
+@nb.njit(cache=True)
+def _search_plain(indptr, indices, data, sources, limit, want_pred):  # pragma: no cover - compiled
+    return _search(indptr, indices, data, sources, limit, want_pred, False)
+
+
+def _pick_search():
+    """The prefetching kernel if this llvmlite compiles and runs it, else the plain one."""
+    # The types of the search's own calls (int32 CSR, int64 sources), so the probe loads that machine code.
+    probe = (np.array([0, 1, 1], dtype=np.int32), np.array([1], dtype=np.int32), np.array([1.0]),
+             np.array([0]), np.inf, True)
+    try:
+        if _search_prefetching(*probe)[0].tolist() == [0.0, 1.0]:
+            return _search_prefetching
+    except Exception:  # noqa: BLE001 - any compile failure of the hint means: go without it
+        pass
+    return _search_plain
+
+
+_SEARCH = _pick_search()
+
+
+def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sources: np.ndarray,
+                   limit: float, want_pred: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Dijkstra from ``sources`` on a CSR graph of non-negative weights: (dist, pred).
+
+    ``dist[v]`` is the distance from the nearest source, ``inf`` beyond ``limit`` (reached iff at most
+    it); ``pred[v]`` the state before v on a shortest path, :data:`NO_PREDECESSOR` at sources and
+    unreached states (an empty array unless ``want_pred``).
+    """
+    return _SEARCH(indptr, indices, data, sources, limit, want_pred)

@@ -64,9 +64,10 @@ costs, a label per vertex, an automaton transition table); :func:`build_product`
 :class:`~ltlplan.roadmap.transys.TransitionSystem` to it. Other abstractions that need T × B (a lattice of
 cells, a guided sampler's coarse graph) call :func:`product_arrays` rather than building their own.
 
-This module imports numpy and scipy; the product's construction loops are compiled
-(:mod:`ltlplan.planning._kernels`, numba, loaded on first use). It is longer than most (about 700 lines):
-the product and the search belong together, since the search's bounds are stated on the product's arrays.
+This module imports numpy and scipy; the product's construction loops and Dijkstra's algorithm are
+compiled (:mod:`ltlplan.planning._kernels`, numba, loaded on first use). It is longer than most (about
+750 lines): the product and the search belong together, since the search's bounds are stated on the
+product's arrays.
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ if TYPE_CHECKING:
     from ltlplan.automata import BuchiAutomaton
     from ltlplan.roadmap.transys import TransitionSystem
 
-_NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker
+_NO_PREDECESSOR = -9999  # no predecessor: a source or an unreached state (scipy.sparse.csgraph's marker)
 # Groups of at most this many candidates are evaluated exactly, one by one, rather than bounded and
 # split: a group bound costs as much as one evaluation (two Dijkstra searches).
 _LEAF = 4
@@ -408,6 +409,32 @@ class Lasso:
     stats: dict = field(default_factory=dict)
 
 
+def shortest_paths(graph: sp.csr_matrix, sources: np.ndarray | int, *, limit: float = np.inf,
+                   predecessors: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Dijkstra from ``sources`` on a CSR graph of non-negative weights: (distance, predecessor) per state.
+
+    The distance is from the nearest source (``inf`` where it exceeds ``limit``, which is inclusive, as in
+    ``scipy.sparse.csgraph.dijkstra``); the predecessor is the state before it on a shortest path, −9999 at
+    the sources and where unreached (an empty array unless ``predecessors``). The compiled kernel
+    (:func:`ltlplan.planning._kernels.shortest_paths`) gives scipy's distances bit for bit in about half its
+    time on large products; on ties the predecessor may name another, equally short, path.
+
+    Examples
+    --------
+    >>> g = sp.csr_matrix(np.array([[0, 1.0, 4.0], [0, 0, 2.0], [0, 0, 0]]))
+    >>> d, p = shortest_paths(g, 0, predecessors=True)
+    >>> d.tolist(), p.tolist()
+    ([0.0, 1.0, 3.0], [-9999, 0, 1])
+    >>> shortest_paths(g, [1, 2], limit=1.0)[0].tolist()
+    [inf, 0.0, 0.0]
+    """
+    from ltlplan.planning import _kernels
+
+    return _kernels.shortest_paths(graph.indptr, graph.indices, np.asarray(graph.data, dtype=np.float64),
+                                   np.atleast_1d(np.asarray(sources, dtype=np.int64)), float(limit),
+                                   bool(predecessors))
+
+
 class _Component:
     """One strongly connected component of the product that holds candidates, as its own graph.
 
@@ -479,7 +506,7 @@ class _Component:
         # covers the rounding of those sums; it only searches a little further.)
         reach = float(self.distance[sources].min())
         d0_limit = min(best, max(best - reach, 0.0) + 1e-9 * best) if np.isfinite(reach) else best
-        d0 = csgraph.dijkstra(g, indices=sources, min_only=True, limit=d0_limit)
+        d0 = shortest_paths(g, sources, limit=d0_limit)[0]
         enter = d0 + self.distance
         cols = np.flatnonzero(enter < best).astype(g.indices.dtype)
         index_type = g.indices.dtype
@@ -487,7 +514,7 @@ class _Component:
             (np.concatenate([g.data, enter[cols]]), np.concatenate([g.indices, cols]),
              np.concatenate([g.indptr, [g.nnz + len(cols)]]).astype(index_type)),
             shape=(C + 1, C + 1))
-        d1 = csgraph.dijkstra(with_source, indices=C, limit=best)[:C]
+        d1 = shortest_paths(with_source, C, limit=best)[0][:C]
         del with_source
         owner, pos = csr_row_entries(self.reverse, sources)
         tails, weights = self.reverse.indices[pos], self.reverse.data[pos]
@@ -497,45 +524,39 @@ class _Component:
         bound = np.minimum(bound[sources], best)
         self.lower[positions] = np.maximum(self.lower[positions], bound)
 
-    def evaluate(self, positions: np.ndarray, best: float) -> tuple[float, tuple | None]:
-        """Evaluate cost(p) exactly for the candidates at ``positions`` (one forward, one reverse call).
+    def evaluate(self, position: int, best: float) -> tuple[float, tuple | None]:
+        """Evaluate cost(p) exactly for the candidate at ``position`` (one forward, one reverse search).
 
         Only lassos cheaper than ``best`` matter, which bounds both searches: d(p, e) < best − d(s, p)
         (since d(s, e) + d(e, p) >= d(s, p)); then, with O(p) the cost of e = p's lasso (known from the
         forward search), d(e, p) < min(best, O(p)) − min_e (d(s, e) + d(p, e)). So a cost below ``best`` is
-        exact. Returns the least cost found and, if it is below ``best``, (p, e, forward predecessors,
-        reverse predecessors, closing state u of e = p's cycle).
+        exact. Returns the cost found and, if it is below ``best``, (p, e, forward predecessors, reverse
+        predecessors, closing state u of e = p's cycle).
         """
-        batch = self.candidates[positions]
+        p = int(self.candidates[position])
         ds = self.distance
-        limit_f = best - ds[batch].min()
-        forward, fwd_pred = csgraph.dijkstra(self.graph, indices=batch, limit=limit_f,
-                                             return_predecessors=True)                          # d(p, ·)
-        closing = np.zeros(len(batch), dtype=np.int64)
-        own = np.zeros(len(batch))
-        for i, p in enumerate(batch):
-            # e = p: the shortest cycle through p, closed by an edge u → p.
-            lo, hi = self.reverse.indptr[p], self.reverse.indptr[p + 1]
-            around = forward[i, self.reverse.indices[lo:hi]] + self.reverse.data[lo:hi]
-            j = int(np.argmin(around))
-            closing[i] = self.reverse.indices[lo + j]
-            own[i] = ds[p] + around[j]
-        through = forward + ds[None, :]
+        forward, fwd_pred = shortest_paths(self.graph, p, limit=best - ds[p], predecessors=True)  # d(p, ·)
+        # e = p: the shortest cycle through p, closed by an edge u → p.
+        lo, hi = self.reverse.indptr[p], self.reverse.indptr[p + 1]
+        around = forward[self.reverse.indices[lo:hi]] + self.reverse.data[lo:hi]
+        j = int(np.argmin(around))
+        closing = int(self.reverse.indices[lo + j])
+        own = float(ds[p] + around[j])
+        through = forward + ds
         # e = p's lasso is one candidate answer, so no other entry e matters unless it is cheaper still.
-        limit_r = float(np.minimum(own, best).max()) - through.min()
-        backward, rev_pred = csgraph.dijkstra(self.reverse, indices=batch, limit=max(limit_r, 0.0),
-                                              return_predecessors=True)                         # d(·, p)
+        limit_r = min(own, best) - float(through.min())
+        backward, rev_pred = shortest_paths(self.reverse, p, limit=max(limit_r, 0.0),
+                                            predecessors=True)                                   # d(·, p)
         total = through + backward
-        total[np.arange(len(batch)), batch] = own
-        entry = np.argmin(total, axis=1)
-        cost = total[np.arange(len(batch)), entry]
-        self.done[positions] = True
+        total[p] = own
+        entry = int(np.argmin(total))
+        cost = float(total[entry])
+        self.done[position] = True
         # Where the limits cut the search off, only cost(p) >= best is known.
-        self.lower[positions] = np.maximum(self.lower[positions], np.minimum(cost, best))
-        i = int(np.argmin(cost))
-        if not cost[i] < best:
-            return float(cost[i]), None
-        return float(cost[i]), (int(batch[i]), int(entry[i]), fwd_pred[i], rev_pred[i], int(closing[i]))
+        self.lower[position] = max(self.lower[position], min(cost, best))
+        if not cost < best:
+            return cost, None
+        return cost, (p, entry, fwd_pred, rev_pred, closing)
 
 
 def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray, by_component: np.ndarray,
@@ -615,8 +636,7 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
 
     if product.num_states == 0 or len(product.initial) == 0:
         return finish(found=False, prefix=empty, cycle=empty, cost=np.inf, optimal=True, lower_bound=np.inf)
-    distance, predecessors, _ = csgraph.dijkstra(product.graph, indices=product.initial, min_only=True,
-                                                 return_predecessors=True)
+    distance, predecessors = shortest_paths(product.graph, product.initial, predecessors=True)
     _, scc = csgraph.connected_components(product.graph, directed=True, connection="strong")
     # No self-loops in T, so a component of one state has no cycle.
     candidates = np.nonzero(product.accepting & (np.bincount(scc)[scc] >= 2))[0]
@@ -650,7 +670,7 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
     # The candidate of least bound first (ties: component, then state), to have a best cost to prune with.
     f = int(np.lexsort((cand_order, comp_of, lower0))[0])
     k0 = int(comp_of[f])
-    best, found = component(k0).evaluate(np.array([f - cand_bounds[k0]]), np.inf)
+    best, found = component(k0).evaluate(f - int(cand_bounds[k0]), np.inf)
     assert found is not None  # the first evaluation has no bound to beat: it always returns its lasso
     best_at = (k0, *found)
     stats.update(evaluated=1, dijkstra_calls=3)
@@ -682,7 +702,7 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
             # One candidate at a time, least bound first: each evaluation is two near-full Dijkstra
             # searches per candidate, and a cheaper lasso found by the first often prunes the rest.
             first = int(np.argmin(comp.lower[positions]))
-            cost, found = comp.evaluate(positions[first:first + 1], best)
+            cost, found = comp.evaluate(int(positions[first]), best)
             stats["evaluated"] += 1
             stats["dijkstra_calls"] += 2
             if found is not None:

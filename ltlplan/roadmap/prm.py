@@ -726,7 +726,8 @@ class RoadmapBuilder:
             return np.zeros(len(i), dtype=bool)
         # The relative slack covers the rounding of a length computed as at most r.
         reach = self.radius * (1.0 + 1e-9)
-        flags = self.region_map.clear_of_boundaries(self.robot.positions(self._points, self.region_map), reach)
+        positions = self.robot.positions(self._points, self.region_map)
+        flags = self.region_map.clear_of_boundaries(positions, reach)
         return flags[i] | flags[j]
 
     # -- results ---------------------------------------------------------------------------------------

@@ -371,8 +371,9 @@ class SimpleEdgeRule:
         is marked together with its eight neighbours. A point z within a quarter cell of the edge (so
         certainly one within tol, or a few tol) is within three eighths of a cell of some sample, so its
         cell index differs from the sample's by at most one on each axis (the map from a coordinate to
-        its cell is monotone and rounds by far less than a cell): z's cell is marked. Slanted edges mark only the cells along them, not their
-        whole bounding box, so segments beside a long diagonal boundary are screened out too.
+        its cell is monotone and rounds by far less than a cell): z's cell is marked. Slanted edges mark
+        only the cells along them, not their whole bounding box, so segments beside a long diagonal
+        boundary are screened out too.
         """
         a, b = self._edge_ends
         origin = self.map.bounds[:2, 0].astype(float)
@@ -463,7 +464,8 @@ class SimpleEdgeRule:
             return np.zeros(len(pts), dtype=bool)
         lo, hi = pts - reach, pts + reach
         margin = 2.0 * self._tol
-        inside = np.all((lo >= self.map.bounds[:, 0] + margin) & (hi <= self.map.bounds[:, 1] - margin), axis=1)
+        bounds = self.map.bounds
+        inside = np.all((lo >= bounds[:, 0] + margin) & (hi <= bounds[:, 1] - margin), axis=1)
         out = np.zeros(len(pts), dtype=bool)
         rows = np.flatnonzero(inside)
         out[rows] = ~self._marked_in_boxes(lo[rows], hi[rows])
