@@ -510,3 +510,27 @@ def test_3d_point_samples_are_uniform_beyond_pi():
     share = np.mean(z >= np.pi)
     expected = (5 - np.pi) / 5
     assert abs(share - expected) < 4 * np.sqrt(expected * (1 - expected) / len(z))
+
+
+@SETTINGS
+@given(n=st.integers(0, 400), dim=st.integers(1, 4), radius=st.floats(1e-6, 3.0), start_share=st.floats(0, 1),
+       clustered=st.booleans(), seed=st.integers(0, 2**32 - 1))
+def test_grid_neighbour_search_finds_exactly_the_k_d_trees_pairs(n, dim, radius, start_share, clustered,
+                                                                 seed):
+    from scipy.spatial import cKDTree
+
+    from ltlplan.motion.base import euclidean_pairs
+
+    rng = np.random.default_rng(seed)
+    points = rng.random((n, dim)) * np.array([2.0, 0.5, 1.0, 3.0][:dim])
+    if clustered and n:
+        points = np.round(points, 1)  # many duplicates and pairs at exactly the radius's scale
+    start = int(start_share * n)
+    i, j = euclidean_pairs(points, start, radius)
+    assert i.shape == j.shape and ((i < j) & (j >= start)).all()
+    found = set(zip(i.tolist(), j.tolist(), strict=True))
+    assert len(found) == len(i)  # each pair once
+    expected = {(a, b) for a, b in cKDTree(points).query_pairs(radius) if b >= start} if n else set()
+    # The k-d tree and the grid compute squared distances alike; borderline pairs agree up to rounding.
+    d = {p: float(np.linalg.norm(points[p[0]] - points[p[1]])) for p in found ^ expected}
+    assert all(abs(v - radius) <= 1e-12 * max(1.0, radius) for v in d.values())

@@ -12,8 +12,8 @@ Algorithm 1 connects every pair within distance r ([PPFM §4.1]). Checking all p
 builder asks the model for a *superset* of the pairs within r and then applies the exact test
 :meth:`MotionModel.edge_mask`, which compares the model's own distance with r. The default
 (:meth:`MotionModel.candidate_pairs`) is the Euclidean ball of radius r over the position coordinates, from
-a k-d tree: for the point robot it is the pairs within r themselves (with a relative slack of 1e-9 so that
-the exact test decides borderline pairs); for a car-like robot the path between two poses is at least as
+a grid of cells (:func:`euclidean_pairs`): for the point robot it is the pairs within r themselves (with a
+relative slack of 1e-9 so that the exact test decides borderline pairs); for a car-like robot the path between two poses is at least as
 long as the straight segment between their positions (a curve joining two points is never shorter than
 the segment), so the Euclidean ball of radius r over (x, y) contains every pair whose path is at most r
 long. A directed model gets both orientations of each pair.
@@ -21,11 +21,12 @@ long. A directed model gets both orientations of each pair.
 
 from __future__ import annotations
 
+import itertools
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ltlplan.errors import InputError
 from ltlplan.world.regions import RegionMap
@@ -33,7 +34,8 @@ from ltlplan.world.regions import RegionMap
 ROBOTS: tuple[str, ...] = ("point", "dubins", "reeds-shepp")
 """Names accepted by :func:`motion_model` (and by ``robot=`` of ``build_roadmap`` and ``plan``)."""
 
-# Relative slack on the k-d tree's radius; the exact test then decides with the model's own arithmetic.
+# Relative slack on the neighbour search's radius; the exact test then decides with the model's own
+# arithmetic.
 RADIUS_SLACK = 1e-9
 
 
@@ -165,7 +167,11 @@ class MotionModel(ABC):
 
 
 def euclidean_pairs(points: np.ndarray, start: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """All pairs (i, j), i < j, j ≥ ``start``, at Euclidean distance ≤ ``radius`` (k-d tree).
+    """All pairs (i, j), i < j, j ≥ ``start``, at Euclidean distance ≤ ``radius`` (in no particular order).
+
+    A grid of cells of side s ≥ r (compiled loop, :mod:`ltlplan.motion._kernels`): a point's partners lie
+    in its own cell or the cells around it. The side is r unless a grid that fine would have far more cells
+    than there are points (a tiny r); then it grows until the cells number at most about four per point.
 
     Examples
     --------
@@ -173,19 +179,39 @@ def euclidean_pairs(points: np.ndarray, start: int, radius: float) -> tuple[np.n
     >>> sorted(zip(i.tolist(), j.tolist()))
     [(0, 3), (1, 3)]
     """
-    points = np.asarray(points, dtype=float)
-    new = points[start:]
-    # Sliding-midpoint trees (balanced_tree=False) build in about half the time of median splits and find
-    # the same pairs; the builder sorts the edge list afterwards, so the order pairs come in is irrelevant.
-    new_tree = cKDTree(new, balanced_tree=False)
-    pairs = new_tree.query_pairs(radius, output_type="ndarray").astype(np.intp).reshape(-1, 2) + start
-    if start > 0:
-        # Old-new pairs; old-old pairs were checked in earlier batches. query_pairs gives i < j already.
-        cross = cKDTree(points[:start], balanced_tree=False).sparse_distance_matrix(new_tree, radius,
-                                                                                   output_type="ndarray")
-        outer = np.stack([cross["i"].astype(np.intp), cross["j"].astype(np.intp) + start], axis=1)
-        pairs = np.concatenate([outer, pairs])
-    return pairs[:, 0], pairs[:, 1]
+    points = np.ascontiguousarray(points, dtype=float)
+    n, dim = points.shape
+    empty = np.zeros(0, dtype=np.intp)
+    if start >= n:
+        return empty, empty
+    from ltlplan.motion import _kernels
+
+    lo = points.min(axis=0)
+    extent = points.max(axis=0) - lo
+    side = float(radius)
+    max_cells = 4.0 * n + 1024
+    while True:
+        with np.errstate(over="ignore"):
+            per_axis = np.floor(extent / side) + 1.0
+            total = float(np.prod(per_axis))
+        if total <= max_cells:  # False for inf and nan too
+            break
+        side *= 1.25
+    dims = per_axis.astype(np.int64)
+    stencil = np.array(list(itertools.product((-1, 0, 1), repeat=dim)), dtype=np.int64).reshape(-1, dim)
+    first_nonzero = stencil[np.arange(len(stencil)), np.argmax(stencil != 0, axis=1)]
+    half = stencil[first_nonzero > 0]
+    # Beyond D's diameter every pair is within reach: clamp before the powers, which would overflow.
+    reach = min(float(radius), 2.0 * float(np.sqrt(np.sum(extent * extent))) + 1.0)
+    # A first guess of the output: the expected pairs of n uniform points (the output grows beyond it).
+    ball = math.pi ** (dim / 2) / math.gamma(dim / 2 + 1) * reach ** dim
+    volume = float(np.prod(np.maximum(extent, reach)))
+    new = n - start
+    share = min(1.0, ball / volume) if volume > 0 else 1.0
+    guess = 1.1 * new * (start + new / 2) * share
+    i, j = _kernels.pairs_within(points, lo, side, dims, half, int(start), reach * reach,
+                                 int(min(guess, 2**40)) + 1024)
+    return i, j
 
 
 def check_turning_radius(value: object) -> float:

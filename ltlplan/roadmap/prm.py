@@ -16,14 +16,16 @@ within r (on fig1 with 5,000 samples and ~17 neighbours per vertex it finds 81 %
 its checks is one Python callback into a one-segment ``simple_edges`` call, about 1 ms: 70 s at 5,000
 samples, tens of minutes at 10⁵, against seconds for the batch. So PRM's own connection attempts are off by
 default (``prm_neighbors=0``) and the edge set comes from the exact pass, which is what Algorithm 1 asks
-for: all pairs within distance r from a k-d tree (``scipy.spatial.cKDTree``; when the roadmap grows, only
-the pairs that involve a new vertex), checked in bulk by the vectorized ``RegionMap.simple_edges``. With
+for: all pairs within distance r from a grid of cells (:func:`ltlplan.motion.base.euclidean_pairs`; when
+the roadmap grows, only the pairs that involve a new vertex), checked in bulk by the vectorized
+``RegionMap.simple_edges``, except the pairs with an end so far from every boundary that the map cannot
+reject them (:meth:`RoadmapBuilder._clear_pairs`). With
 ``prm_neighbors=k > 0`` PRM also makes its own connections through the motion validator; they are a subset
 of the exact edges (see :meth:`RoadmapBuilder.prm_edges`) and never change the result.
 
 Robots: the builder asks a motion model (:mod:`ltlplan.motion`) for the state space (plain data, turned into
 OMPL's ``RealVectorStateSpace``, ``DubinsStateSpace(ρ, isSymmetric=False)`` or ``ReedsSheppStateSpace(ρ)``
-here), for a superset of the pairs within r (the k-d tree over positions), and for the exact batch edge
+here), for a superset of the pairs within r (the grid over positions), and for the exact batch edge
 check; a car-like model's edges are ordered pairs ([spec §9]). :func:`ompl_path_lengths` and
 :func:`ompl_interpolate` expose OMPL's own distance and interpolation so that plans and tests can be
 re-checked against OMPL.
@@ -79,8 +81,8 @@ _CLEAR_MIN_PAIRS = 1 << 16
 # Bytes per expected edge, measured: the peak resident memory of roadmap + product + lasso search above
 # the interpreter's, divided by the edges (benchmarks/scale.py: 231 B at m = 10⁶ and 244 B at 3·10⁵ on
 # fig1, about 250 B on many_goals, for the report's formula, 4–5 product edges per roadmap edge). The
-# peak is the product's construction; the roadmap alone peaks at about 130 B per edge (the k-d tree's
-# candidate pairs, the check's temporaries, the edge list and its sort keys). Rounded up.
+# peak is the product's construction; the roadmap alone peaks at about 130 B per edge (the neighbour
+# search's candidate pairs, the check's temporaries, the edge list and its sort keys). Rounded up.
 _BYTES_PER_EDGE = 260.0
 
 
