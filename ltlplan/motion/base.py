@@ -13,10 +13,10 @@ builder asks the model for a *superset* of the pairs within r and then applies t
 :meth:`MotionModel.edge_mask`, which compares the model's own distance with r. The default
 (:meth:`MotionModel.candidate_pairs`) is the Euclidean ball of radius r over the position coordinates, from
 a grid of cells (:func:`euclidean_pairs`): for the point robot it is the pairs within r themselves (with a
-relative slack of 1e-9 so that the exact test decides borderline pairs); for a car-like robot the path between two poses is at least as
-long as the straight segment between their positions (a curve joining two points is never shorter than
-the segment), so the Euclidean ball of radius r over (x, y) contains every pair whose path is at most r
-long. A directed model gets both orientations of each pair.
+relative slack of 1e-9 so that the exact test decides borderline pairs); for a car-like robot the path
+between two poses is at least as long as the straight segment between their positions (a curve joining
+two points is never shorter than the segment), so the Euclidean ball of radius r over (x, y) contains every
+pair whose path is at most r long. A directed model gets both orientations of each pair.
 """
 
 from __future__ import annotations
