@@ -1,4 +1,5 @@
-"""Ragged ranges: the one vectorized expansion of "for each row, a run of consecutive indices".
+"""Ragged ranges: the one vectorized expansion of "for each row, a run of consecutive indices", and the
+one sort of an edge list into such rows (:func:`sorted_rows`).
 
 Many steps of ltlplan gather a variable number of entries per row without a Python loop: the entries of
 some rows of a CSR matrix, the candidate pieces of each segment, the moves an automaton allows on each
@@ -68,3 +69,43 @@ def csr_row_entries(matrix: sp.csr_matrix | sp.csr_array, rows: np.ndarray) -> t
     indptr = matrix.indptr
     owner, position = ranges(indptr[rows], indptr[rows + 1] - indptr[rows])
     return rows[owner], position
+
+
+def sorted_rows(n: int, tails: np.ndarray, heads: np.ndarray, values: np.ndarray | None = None, *,
+                both_directions: bool = False, index_dtype: type = np.intp
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sort an edge list into CSR rows: rows by tail, heads increasing within a row (compiled, linear).
+
+    Parameters
+    ----------
+    n
+        Number of vertices (rows).
+    tails, heads : array_like of int, shape (m,)
+        The edges ``tails[e] → heads[e]``, vertices in ``0 .. n-1``.
+    values : array_like, shape (m,), optional
+        A value per edge (a weight), carried along; None: zeros.
+    both_directions
+        Also add ``heads[e] → tails[e]`` with the same value (an undirected edge list).
+    index_dtype
+        The dtype of the returned heads.
+
+    Returns
+    -------
+    ptr : ndarray of int64, shape (n + 1,)
+        The edges out of vertex v are entries ``ptr[v] .. ptr[v+1]-1``.
+    heads, values : ndarrays, shape (m,) or (2m,)
+        The rows' heads (increasing within each row) and values.
+
+    Examples
+    --------
+    >>> ptr, heads, values = sorted_rows(3, [2, 0, 0], [0, 2, 1], [5.0, 6.0, 7.0])
+    >>> ptr.tolist(), heads.tolist(), values.tolist()
+    ([0, 2, 2, 3], [1, 2, 0], [7.0, 6.0, 5.0])
+    """
+    from ltlplan import _ragged_kernels
+
+    tails = np.ascontiguousarray(tails, dtype=np.int64)
+    heads = np.ascontiguousarray(heads, dtype=np.int64)
+    values = np.zeros(len(tails)) if values is None else np.ascontiguousarray(values)
+    return _ragged_kernels.sorted_rows(int(n), tails, heads, values, bool(both_directions),
+                                       np.zeros(0, dtype=index_dtype))

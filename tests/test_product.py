@@ -459,7 +459,7 @@ def test_group_bound_equals_the_two_layer_walk_by_brute_force(case, data):
     for k in range(scc.max() + 1):
         position[scc == k] = np.arange(int((scc == k).sum()))
     ds = csgraph.dijkstra(graph, indices=product.initial, min_only=True)
-    comp = _Component(product, members, cands, ds, scc, position)
+    comp = _Component(product, members, cands, ds, scc, position, np.zeros(len(cands)))
     subset = data.draw(st.lists(st.integers(0, len(cands) - 1), min_size=1, unique=True))
     positions = np.array(sorted(subset))
     comp.lower[:] = 0.0
@@ -475,6 +475,33 @@ def test_group_bound_equals_the_two_layer_walk_by_brute_force(case, data):
         want = min(dist[e] + min(plus[s, e] + D[e, p], D[s, e] + plus[e, p])
                    for s in sources.tolist() for e in range(len(members)))
         assert comp.lower[k] == pytest.approx(want, rel=1e-12)
+
+
+@given(random_products(max_vertices=7, max_states=3))
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_initial_bounds_are_the_cheapest_edges_inside_the_component_by_brute_force(case):
+    from ltlplan.planning.product import _initial_bounds
+
+    n, _, edges, lengths, label_index, table, accepting = case
+    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting)
+    if product.num_states == 0:
+        return
+    graph = product.graph
+    _, scc = csgraph.connected_components(graph, directed=True, connection="strong")
+    candidates = np.flatnonzero(product.accepting & (np.bincount(scc)[scc] >= 2))
+    if len(candidates) == 0:
+        return
+    ds = csgraph.dijkstra(graph, indices=product.initial, min_only=True)
+    by_component = np.argsort(scc, kind="stable")
+    starts = np.searchsorted(scc[by_component], np.arange(scc.max() + 2))
+    got = _initial_bounds(product, ds, scc, by_component, starts, candidates)
+    coo = graph.tocoo()
+    for k, p in enumerate(candidates.tolist()):
+        inside = scc[coo.row] == scc[coo.col]
+        out_p = coo.data[inside & (coo.row == p)].min()
+        in_p = coo.data[inside & (coo.col == p)].min()
+        want = max(ds[p], ds[scc == scc[p]].min() + out_p + in_p)
+        assert got[k] == want
 
 
 # -- the compiled Dijkstra against scipy's -----------------------------------------------------------------
@@ -506,7 +533,8 @@ def test_shortest_paths_equal_scipys_distances_and_give_shortest_path_trees(n, d
     limit = np.inf if limit_quantile is None else float(np.quantile(finite, limit_quantile))
     expected = csgraph.dijkstra(graph, indices=start, min_only=True, limit=limit)
     for kernel in (_kernels._search_prefetching, _kernels._search_plain):
-        dist, pred = kernel(graph.indptr, graph.indices, graph.data, start.astype(np.int64), limit, True)
+        dist, pred = kernel(graph.indptr, graph.indices, graph.data, start.astype(np.int64),
+                            np.zeros(len(start)), limit, True)
         np.testing.assert_array_equal(dist, expected)
         # Every predecessor is an edge on a shortest path; sources and unreached states have none.
         reached = np.flatnonzero(np.isfinite(dist) & (pred != _kernels.NO_PREDECESSOR))
@@ -516,3 +544,10 @@ def test_shortest_paths_equal_scipys_distances_and_give_shortest_path_trees(n, d
             u = pred[v]
             assert dist[u] + graph[u, v] == dist[v] and mask[u, v]
     np.testing.assert_array_equal(shortest_paths(graph, start, limit=limit)[0], expected)
+    # Start distances: the same as a virtual source joined to each start state by an edge of that weight.
+    offsets = rng.random(len(start)) * 2
+    joined = sp.csr_matrix((np.concatenate([graph.data, offsets]),
+                            np.concatenate([graph.indices, start]),
+                            np.concatenate([graph.indptr, [graph.nnz + len(start)]])), shape=(n + 1, n + 1))
+    via_source = csgraph.dijkstra(joined, indices=n, limit=limit)[:n]
+    np.testing.assert_array_equal(shortest_paths(graph, start, start=offsets, limit=limit)[0], via_source)

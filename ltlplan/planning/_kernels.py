@@ -1,11 +1,11 @@
-"""Compiled loops of the roadmap product and its search: T's adjacency, the product's reachable part and
-CSR rows, and Dijkstra's algorithm.
+"""Compiled loops of the roadmap product and its search: the product's reachable part and CSR rows, and
+Dijkstra's algorithm.
 
 The product
 -----------
-The product T × B of :mod:`ltlplan.planning.product` is never built in full. :func:`adjacency` sorts T's
-edges into rows (a counting sort by tail, then each short row by head); :func:`reachable_states` walks the
-product implicitly from the initial states, reading that adjacency and the automaton's move table; the
+The product T × B of :mod:`ltlplan.planning.product` is never built in full. T's edges are sorted into
+rows first (:func:`ltlplan.ragged.sorted_rows`); :func:`reachable_states` walks the product implicitly
+from the initial states, reading that adjacency and the automaton's move table; the
 reached set is numbered in increasing (vertex, automaton state) order and :func:`product_rows` writes each
 reached row (x, q) directly: for every T edge x → y in increasing y, the moves q → q2 reading J(y) in
 increasing q2. The columns of a row therefore increase (the numbering is increasing and the reached set is
@@ -14,13 +14,14 @@ form. Each pass looks at every reached (state, T edge) pair once and allocates o
 
 Shortest paths
 --------------
-:func:`shortest_paths` is Dijkstra's algorithm from a set of sources (the distance to the nearest one),
-with scipy's ``limit`` semantics (a state is reached iff its distance is at most the limit) and optional
-predecessors. It keeps a 4-ary heap with decrease-key (a position per state), which is correct for the
-non-negative weights of every graph the search builds: a state leaves the heap at its final distance, so
-each row is scanned once. The distances are the same sums in the same order of relaxation as any
-label-setting Dijkstra, so they equal scipy's bit for bit; where two paths are equally short, the
-predecessor may name either (both are shortest paths).
+:func:`shortest_paths` is Dijkstra's algorithm from a set of sources (the distance to the nearest one, or
+the least start distance plus the distance from a source, for a search that enters states at given
+distances), with scipy's ``limit`` semantics (a state is reached iff its distance is at most the limit)
+and optional predecessors. It keeps a 4-ary heap with decrease-key (a position per state), which is
+correct for the non-negative weights of every graph the search builds: a state leaves the heap at its
+final distance, so each row is scanned once. The distances are the same sums in the same order of
+relaxation as any label-setting Dijkstra, so they equal scipy's bit for bit; where two paths are equally
+short, the predecessor may name either (both are shortest paths).
 
 The search is bound by memory latency (40 million edges at a million samples, visited in a
 data-dependent order). When a state first enters the heap, the kernel asks the processor to fetch its
@@ -49,50 +50,6 @@ from numba.extending import intrinsic
 
 NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker, which the search's path walks also read
 _HEAP_ARITY = 4  # a 4-ary heap beat 2-, 8- and 16-ary ones and lazy deletion on the product at 10⁶
-
-
-@nb.njit(cache=True)
-def adjacency(n, first, second, weight, directed, index_type_sample):  # pragma: no cover - compiled
-    """T's directed adjacency as CSR (ptr, head, weight): rows by tail, heads increasing within a row.
-
-    The edges are ``first[e] → second[e]``, and also ``second[e] → first[e]`` unless ``directed``.
-    ``index_type_sample`` is a zero-size array of the head array's dtype. T has each edge once, so the
-    rows hold no repeated head.
-    """
-    m = first.size
-    total = m if directed else 2 * m
-    ptr = np.zeros(n + 1, dtype=np.int64)
-    for e in range(m):
-        ptr[first[e] + 1] += 1
-        if not directed:
-            ptr[second[e] + 1] += 1
-    for v in range(n):
-        ptr[v + 1] += ptr[v]
-    head = np.empty(total, dtype=index_type_sample.dtype)
-    out_weight = np.empty(total)
-    fill = ptr[:-1].copy()
-    for e in range(m):
-        a, b, w = first[e], second[e], weight[e]
-        head[fill[a]] = b
-        out_weight[fill[a]] = w
-        fill[a] += 1
-        if not directed:
-            head[fill[b]] = a
-            out_weight[fill[b]] = w
-            fill[b] += 1
-    # Rows are short (the roadmap's degree): insertion sort, in place.
-    for v in range(n):
-        lo = ptr[v]
-        for k in range(lo + 1, ptr[v + 1]):
-            h, w = head[k], out_weight[k]
-            j = k - 1
-            while j >= lo and head[j] > h:
-                head[j + 1] = head[j]
-                out_weight[j + 1] = out_weight[j]
-                j -= 1
-            head[j + 1] = h
-            out_weight[j + 1] = w
-    return ptr, head, out_weight
 
 
 @nb.njit(cache=True)
@@ -158,6 +115,31 @@ def product_rows(t_ptr, t_head, t_weight, label, moves, succ_count, states, loca
                     data[at + k] = w
             at += count
         indptr[i + 1] = at
+
+
+@nb.njit(cache=True)
+def cheapest_edges_inside(indptr, indices, data, component, slot):  # pragma: no cover - compiled
+    """Per marked state (``slot[v]`` ≥ 0 its position), the cheapest edge out of it and into it among the
+    edges that stay inside its component (``component[v]``): two arrays over the positions, inf where
+    there is none. One pass over the edges."""
+    k = 0
+    for v in range(slot.size):
+        if slot[v] >= 0:
+            k += 1
+    out_min = np.full(k, np.inf)
+    in_min = np.full(k, np.inf)
+    for u in range(indptr.size - 1):
+        su = slot[u]
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            sv = slot[v]
+            if (su >= 0 or sv >= 0) and component[u] == component[v]:
+                w = data[e]
+                if su >= 0 and w < out_min[su]:
+                    out_min[su] = w
+                if sv >= 0 and w < in_min[sv]:
+                    in_min[sv] = w
+    return out_min, in_min
 
 
 # -- shortest paths ------------------------------------------------------------------------------------
@@ -228,7 +210,7 @@ def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compil
 
 
 @nb.njit(cache=True, inline="always")
-def _search(indptr, indices, data, sources, limit, want_pred, prefetch):  # pragma: no cover - compiled
+def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch):  # pragma: no cover - compiled
     n = indptr.size - 1
     dist = np.full(n, np.inf)
     pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
@@ -236,11 +218,15 @@ def _search(indptr, indices, data, sources, limit, want_pred, prefetch):  # prag
     nodes = np.empty(n, dtype=np.int32)
     slot = np.full(n, -1, dtype=np.int32)  # heap position of each state, -1 when not in the heap
     size = 0
-    for s in sources:
-        if slot[s] < 0 and dist[s] != 0.0:
-            dist[s] = 0.0
-            _sift_up(keys, nodes, slot, size, 0.0, s)
-            size += 1
+    for k in range(sources.size):
+        s, d0 = sources[k], start[k]
+        if d0 <= limit and d0 < dist[s]:
+            dist[s] = d0
+            if slot[s] < 0:
+                _sift_up(keys, nodes, slot, size, d0, s)
+                size += 1
+            else:
+                _sift_up(keys, nodes, slot, slot[s], d0, s)
     while size > 0:
         u = nodes[0]
         du = keys[0]
@@ -273,20 +259,20 @@ def _search(indptr, indices, data, sources, limit, want_pred, prefetch):  # prag
 
 
 @nb.njit(cache=True)
-def _search_prefetching(indptr, indices, data, sources, limit, want_pred):  # pragma: no cover - compiled
-    return _search(indptr, indices, data, sources, limit, want_pred, True)
+def _search_prefetching(indptr, indices, data, sources, start, limit, want_pred):  # pragma: no cover
+    return _search(indptr, indices, data, sources, start, limit, want_pred, True)
 
 
 @nb.njit(cache=True)
-def _search_plain(indptr, indices, data, sources, limit, want_pred):  # pragma: no cover - compiled
-    return _search(indptr, indices, data, sources, limit, want_pred, False)
+def _search_plain(indptr, indices, data, sources, start, limit, want_pred):  # pragma: no cover - compiled
+    return _search(indptr, indices, data, sources, start, limit, want_pred, False)
 
 
 def _pick_search():
     """The prefetching kernel if this llvmlite compiles and runs it, else the plain one."""
     # The types of the search's own calls (int32 CSR, int64 sources), so the probe loads that machine code.
     probe = (np.array([0, 1, 1], dtype=np.int32), np.array([1], dtype=np.int32), np.array([1.0]),
-             np.array([0]), np.inf, True)
+             np.array([0]), np.zeros(1), np.inf, True)
     try:
         if _search_prefetching(*probe)[0].tolist() == [0.0, 1.0]:
             return _search_prefetching
@@ -299,11 +285,12 @@ _SEARCH = _pick_search()
 
 
 def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sources: np.ndarray,
-                   limit: float, want_pred: bool) -> tuple[np.ndarray, np.ndarray]:
+                   start: np.ndarray, limit: float, want_pred: bool) -> tuple[np.ndarray, np.ndarray]:
     """Dijkstra from ``sources`` on a CSR graph of non-negative weights: (dist, pred).
 
-    ``dist[v]`` is the distance from the nearest source, ``inf`` beyond ``limit`` (reached iff at most
-    it); ``pred[v]`` the state before v on a shortest path, :data:`NO_PREDECESSOR` at sources and
-    unreached states (an empty array unless ``want_pred``).
+    ``dist[v]`` is the least ``start[k] + d(sources[k], v)`` (the distance from the nearest source when
+    ``start`` is zero), ``inf`` beyond ``limit`` (reached iff at most it); ``pred[v]`` the state before v
+    on a shortest path, :data:`NO_PREDECESSOR` at the states where one starts and at unreached states (an
+    empty array unless ``want_pred``).
     """
-    return _SEARCH(indptr, indices, data, sources, limit, want_pred)
+    return _SEARCH(indptr, indices, data, sources, start, limit, want_pred)

@@ -83,7 +83,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ltlplan.ragged import csr_row_entries
+from ltlplan.ragged import csr_row_entries, sorted_rows
 
 if TYPE_CHECKING:
     from ltlplan.automata import BuchiAutomaton
@@ -287,7 +287,8 @@ def product_arrays(
     from ltlplan.planning import _kernels
 
     # T's directed adjacency in CSR order, heads ascending.
-    t_ptr, t_head, t_weight = _kernels.adjacency(N, first, second, lengths, directed, np.zeros(0, index_type))
+    t_ptr, t_head, t_weight = sorted_rows(N, first, second, lengths, both_directions=not directed,
+                                          index_dtype=index_type)
     del first, second
     # The automaton moves reading label l from q: moves[l, q, :succ_count[l, q]], ascending.
     succ_count = transitions.sum(axis=2).astype(np.int64)
@@ -409,13 +410,14 @@ class Lasso:
     stats: dict = field(default_factory=dict)
 
 
-def shortest_paths(graph: sp.csr_matrix, sources: np.ndarray | int, *, limit: float = np.inf,
-                   predecessors: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def shortest_paths(graph: sp.csr_matrix, sources: np.ndarray | int, *, start: np.ndarray | None = None,
+                   limit: float = np.inf, predecessors: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Dijkstra from ``sources`` on a CSR graph of non-negative weights: (distance, predecessor) per state.
 
-    The distance is from the nearest source (``inf`` where it exceeds ``limit``, which is inclusive, as in
-    ``scipy.sparse.csgraph.dijkstra``); the predecessor is the state before it on a shortest path, −9999 at
-    the sources and where unreached (an empty array unless ``predecessors``). The compiled kernel
+    The distance is from the nearest source, or with ``start`` (a distance per source) the least
+    ``start[k] + d(sources[k], ·)``; it is ``inf`` where it exceeds ``limit``, which is inclusive, as in
+    ``scipy.sparse.csgraph.dijkstra``. The predecessor is the state before it on a shortest path, −9999
+    where a path starts and where unreached (an empty array unless ``predecessors``). The compiled kernel
     (:func:`ltlplan.planning._kernels.shortest_paths`) gives scipy's distances bit for bit in about half its
     time on large products; on ties the predecessor may name another, equally short, path.
 
@@ -427,23 +429,26 @@ def shortest_paths(graph: sp.csr_matrix, sources: np.ndarray | int, *, limit: fl
     ([0.0, 1.0, 3.0], [-9999, 0, 1])
     >>> shortest_paths(g, [1, 2], limit=1.0)[0].tolist()
     [inf, 0.0, 0.0]
+    >>> shortest_paths(g, [0, 2], start=np.array([2.0, 0.5]))[0].tolist()
+    [2.0, 3.0, 0.5]
     """
     from ltlplan.planning import _kernels
 
+    sources = np.atleast_1d(np.asarray(sources, dtype=np.int64))
+    start = np.zeros(len(sources)) if start is None else np.asarray(start, dtype=np.float64)
     return _kernels.shortest_paths(graph.indptr, graph.indices, np.asarray(graph.data, dtype=np.float64),
-                                   np.atleast_1d(np.asarray(sources, dtype=np.int64)), float(limit),
-                                   bool(predecessors))
+                                   sources, start, float(limit), bool(predecessors))
 
 
 class _Component:
     """One strongly connected component of the product that holds candidates, as its own graph.
 
     Candidates are addressed by their position in ``candidates``; ``lower`` holds their current lower
-    bounds and ``done`` marks the ones evaluated exactly.
+    bounds (at first those of :func:`_initial_bounds`) and ``done`` marks the ones evaluated exactly.
     """
 
     def __init__(self, product: ProductGraph, members: np.ndarray, candidates_local: np.ndarray,
-                 distance: np.ndarray, scc: np.ndarray, position: np.ndarray) -> None:
+                 distance: np.ndarray, scc: np.ndarray, position: np.ndarray, lower: np.ndarray) -> None:
         self.members = members
         if len(members) == product.num_states:
             self.graph = product.graph
@@ -462,12 +467,8 @@ class _Component:
         self.distance = distance[members]
         self.candidates = np.searchsorted(members, candidates_local)
         self.done = np.zeros(len(self.candidates), dtype=bool)
-        # Every state of a non-trivial component has edges in and out inside it: no row is empty, and a
-        # cycle has at least two edges (T has no self-loops).
-        out_min = np.minimum.reduceat(self.graph.data, self.graph.indptr[:-1])
-        in_min = np.minimum.reduceat(self.reverse.data, self.reverse.indptr[:-1])
+        self.lower = np.array(lower, dtype=np.float64)  # the candidates' initial bounds (_initial_bounds)
         cand = self.candidates
-        self.lower = np.maximum(self.distance[cand], self.distance.min() + out_min[cand] + in_min[cand])
         if product.points is not None:
             self.coords = np.asarray(product.points)[product.ts_states[members[cand]]]
         else:
@@ -508,14 +509,9 @@ class _Component:
         d0_limit = min(best, max(best - reach, 0.0) + 1e-9 * best) if np.isfinite(reach) else best
         d0 = shortest_paths(g, sources, limit=d0_limit)[0]
         enter = d0 + self.distance
-        cols = np.flatnonzero(enter < best).astype(g.indices.dtype)
-        index_type = g.indices.dtype
-        with_source = sp.csr_matrix(
-            (np.concatenate([g.data, enter[cols]]), np.concatenate([g.indices, cols]),
-             np.concatenate([g.indptr, [g.nnz + len(cols)]]).astype(index_type)),
-            shape=(C + 1, C + 1))
-        d1 = shortest_paths(with_source, C, limit=best)[0][:C]
-        del with_source
+        cols = np.flatnonzero(enter < best)
+        # Layer 1 entered at every v at D0(v) + d(s, v): a search that starts each v at that distance.
+        d1 = shortest_paths(g, cols, start=enter[cols], limit=best)[0]
         owner, pos = csr_row_entries(self.reverse, sources)
         tails, weights = self.reverse.indices[pos], self.reverse.data[pos]
         last = np.minimum(d1[tails] + weights, self.distance[owner] + (d0[tails] + weights))
@@ -561,27 +557,20 @@ class _Component:
 
 def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray, by_component: np.ndarray,
                     starts: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-    """Each candidate's initial lower bound, as :class:`_Component` computes it, without building one.
+    """Each candidate's initial lower bound: max(d(start, p), min over p's component of d(start, ·) + the
+    cheapest edge out of p + the cheapest edge into p), edges counted inside p's component only.
 
-    max(d(start, p), min over the component of d(start, ·) + cheapest edge out of p + cheapest edge into
-    p), edges counted inside p's component only.
+    Every state of a non-trivial component has edges in and out inside it, and a cycle has at least two
+    edges (T has no self-loops), so both cheapest edges exist and the sum bounds every lasso through p.
     """
+    from ltlplan.planning import _kernels
+
     graph = product.graph
     comp_min = np.minimum.reduceat(distance[by_component], starts[:-1])
-
-    rows = graph[candidates]
-    owner = np.repeat(np.arange(len(candidates)), np.diff(rows.indptr))
-    weight = np.where(scc[rows.indices] == scc[candidates][owner], rows.data, np.inf)
-    out_min = np.minimum.reduceat(weight, rows.indptr[:-1])  # every candidate row is non-empty
-    # Edges into candidates, found by their column (one pass over the columns instead of a transpose).
     slot = np.full(graph.shape[0], -1, dtype=np.int64)
     slot[candidates] = np.arange(len(candidates))
-    entries = np.flatnonzero(slot[graph.indices] >= 0)
-    heads = slot[graph.indices[entries]]
-    tails = np.searchsorted(graph.indptr, entries, side="right") - 1
-    inside = scc[tails] == scc[candidates][heads]
-    in_min = np.full(len(candidates), np.inf)
-    np.minimum.at(in_min, heads[inside], graph.data[entries[inside]])
+    out_min, in_min = _kernels.cheapest_edges_inside(graph.indptr, graph.indices, graph.data,
+                                                     scc.astype(np.int64, copy=False), slot)
     return np.maximum(distance[candidates], comp_min[scc[candidates]] + out_min + in_min)
 
 
@@ -662,7 +651,8 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
         if k not in built:
             c = comp_ids[k]
             built[k] = _Component(product, by_component[starts[c]:starts[c + 1]],
-                                  cand_order[cand_bounds[k]:cand_bounds[k + 1]], distance, scc, position)
+                                  cand_order[cand_bounds[k]:cand_bounds[k + 1]], distance, scc, position,
+                                  lower0[cand_bounds[k]:cand_bounds[k + 1]])
         return built[k]
 
     stats["components"] = len(comp_ids)

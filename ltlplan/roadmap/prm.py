@@ -753,6 +753,8 @@ class RoadmapBuilder:
             edges = np.concatenate(self._edge_blocks) if self._edge_blocks else np.empty((0, 2), np.intp)
             costs = np.concatenate(self._cost_blocks) if self._cost_blocks else np.empty(0)
             # One int64 key per edge, i * N + j, sorts like (i, j): a single-key sort instead of a lexsort.
+            # (numpy's sort of the keys beats a counting sort into rows here: the edges come in spatial
+            # order, so a counting sort's writes land all over memory.)
             key = edges[:, 0].astype(np.int64) * max(self.num_vertices, 1) + edges[:, 1]
             if self.robot.name == "point":  # no costs to carry along: sort the keys themselves
                 key.sort()
