@@ -54,7 +54,8 @@ _HEAP_ARITY = 4  # a 4-ary heap beat 2-, 8- and 16-ary ones and lazy deletion on
 
 @nb.njit(cache=True)
 def reachable_states(t_ptr, t_head, label, moves, succ_count, initial, n_automaton):  # pragma: no cover
-    """Mark the product states (x * Q + q) reachable from ``initial``; returns the (N * Q,) bool mask.
+    """Mark the product states (x * Q + q) reachable from ``initial``: the (N * Q,) bool mask, and the
+    length of each reached state's product row (its edges), 0 elsewhere.
 
     ``t_ptr``/``t_head`` are T's directed adjacency (CSR), ``label`` each vertex's label index,
     ``moves[l, q, :succ_count[l, q]]`` the automaton's successors of q reading label l.
@@ -62,6 +63,7 @@ def reachable_states(t_ptr, t_head, label, moves, succ_count, initial, n_automat
     Q = n_automaton
     n = t_ptr.size - 1
     reached = np.zeros(n * Q, dtype=np.bool_)
+    row_length = np.zeros(n * Q, dtype=np.int64)
     queue = np.empty(n * Q, dtype=np.int64)
     tail = 0
     for s in initial:
@@ -75,46 +77,43 @@ def reachable_states(t_ptr, t_head, label, moves, succ_count, initial, n_automat
         head += 1
         x = s // Q
         q = s % Q
+        length = 0
         for e in range(t_ptr[x], t_ptr[x + 1]):
             y = t_head[e]
             lab = label[y]
+            length += succ_count[lab, q]
             for k in range(succ_count[lab, q]):
                 t = y * Q + moves[lab, q, k]
                 if not reached[t]:
                     reached[t] = True
                     queue[tail] = t
                     tail += 1
-    return reached
+        row_length[s] = length
+    return reached, row_length
 
 
 @nb.njit(cache=True)
 def product_rows(t_ptr, t_head, t_weight, label, moves, succ_count, states, local, n_automaton,
                  indptr, indices, data):  # pragma: no cover - compiled
-    """Write the CSR rows of the reached product: ``indptr`` (K + 1,), then ``indices`` and ``data``.
+    """Write the CSR rows of the reached product into ``indices`` and ``data``.
 
-    ``states`` lists the reached states in increasing order and ``local`` maps each to its row. Called
-    first with empty ``indices`` and ``data``, it fills ``indptr`` only; then again with arrays of size
-    ``indptr[-1]``, it writes the rows.
+    ``states`` lists the reached states in increasing order, ``local`` maps each to its row, and
+    ``indptr`` (K + 1,) holds where each row starts (from :func:`reachable_states`' row lengths).
     """
     Q = n_automaton
-    fill = indices.size > 0
-    at = 0
-    indptr[0] = 0
     for i in range(states.size):
         s = states[i]
         x = s // Q
         q = s % Q
+        at = indptr[i]
         for e in range(t_ptr[x], t_ptr[x + 1]):
             y = t_head[e]
             lab = label[y]
-            count = succ_count[lab, q]
-            if fill:
-                w = t_weight[e]
-                for k in range(count):
-                    indices[at + k] = local[y * Q + moves[lab, q, k]]
-                    data[at + k] = w
-            at += count
-        indptr[i + 1] = at
+            w = t_weight[e]
+            for k in range(succ_count[lab, q]):
+                indices[at] = local[y * Q + moves[lab, q, k]]
+                data[at] = w
+                at += 1
 
 
 @nb.njit(cache=True)

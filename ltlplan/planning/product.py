@@ -305,18 +305,18 @@ def product_arrays(
         initial_global = np.zeros(0, dtype=np.int64)
 
     # The reachable part, found and written without building the rest.
-    reached = _kernels.reachable_states(t_ptr, t_head, label_index, moves, succ_count, initial_global, Q)
+    reached, row_length = _kernels.reachable_states(t_ptr, t_head, label_index, moves, succ_count,
+                                                    initial_global, Q)
     states = np.flatnonzero(reached).astype(np.int64)
     del reached
-    local = np.full(N * Q, -1, dtype=index_type)
-    local[states] = np.arange(len(states), dtype=index_type)
     indptr = np.zeros(len(states) + 1, dtype=np.int64)
-    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
-                          np.zeros(0, dtype=index_type), np.zeros(0))
+    np.cumsum(row_length[states], out=indptr[1:])
+    del row_length
     nnz = int(indptr[-1])
     if nnz >= 2**31 - 1:
         index_type = np.int64  # scipy needs indptr and indices of one type
-        local = local.astype(index_type)
+    local = np.full(N * Q, -1, dtype=index_type)
+    local[states] = np.arange(len(states), dtype=index_type)
     indices = np.empty(nnz, dtype=index_type)
     data = np.empty(nnz)
     _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
