@@ -698,7 +698,8 @@ class RoadmapBuilder:
         for rows, full in ((np.flatnonzero(clear), False), (np.flatnonzero(~clear), True)):
             for lo in range(0, len(rows), _CHECK_CHUNK):
                 sel = rows[lo:lo + _CHECK_CHUNK]
-                starts, ends = self._points[i[sel]], self._points[j[sel]]
+                # np.take: a row gather several times faster than fancy indexing of a 2-D array
+                starts, ends = np.take(self._points, i[sel], axis=0), np.take(self._points, j[sel], axis=0)
                 if not full:
                     ok[sel], costs[sel] = self.robot.check_clear_edges(starts, ends, self.radius)
                 elif keep_costs:

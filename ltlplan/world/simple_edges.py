@@ -450,8 +450,13 @@ class SimpleEdgeRule:
         shape = np.array(table.shape) - 1
         c0 = self._grid_cells(lo, origin, side, shape)
         c1 = self._grid_cells(hi, origin, side, shape) + 1
-        count = table[c1[:, 0], c1[:, 1]] - table[c0[:, 0], c1[:, 1]] - table[c1[:, 0], c0[:, 1]] \
-            + table[c0[:, 0], c0[:, 1]]
+        # The four corners of each box in the summed-area table, as flat indices (np.take on the flat
+        # table is several times faster than indexing it with two arrays).
+        width = table.shape[1]
+        flat = table.ravel()
+        x0, x1 = c0[:, 0] * width, c1[:, 0] * width
+        count = np.take(flat, x1 + c1[:, 1]) - np.take(flat, x0 + c1[:, 1]) - np.take(flat, x1 + c0[:, 1]) \
+            + np.take(flat, x0 + c0[:, 1])
         return count > 0
 
     def clear_of_boundaries(self, points: np.ndarray, reach: float) -> np.ndarray:
