@@ -148,6 +148,11 @@ def _run(args: argparse.Namespace, debug: bool) -> int:
             _error(_one_line(f"{exc.strerror or exc}{where}"))
             return EXIT_BAD_INPUT
         except Exception as exc:
+            if ctx.interrupts:
+                # The interrupt, turned into another error by an extension it landed in (numba's dispatcher
+                # returns "a result with an exception set", a SystemError, when the handler raises in it).
+                print("ltlplan: interrupted", file=sys.stderr)
+                return EXIT_INTERRUPTED
             return _internal_error(exc, debug)
         finally:
             if debug:
