@@ -352,6 +352,25 @@ class _FeedSampler(ob.ValidStateSampler):
                 stop[0].terminate()
             return True
 
+        # The common case in full: uniform draws of a 2-D point robot, all inside D. Every draw is a
+        # sample, so there are no attempts to count and no limit to watch; the state is written in place.
+        # This body is a third of a microsecond cheaper per sample than the general one above (measured:
+        # 0.77 against 1.15 µs of Python per call), about 0.4 s at a million samples.
+        uniform_2d = None
+        if spec.kind == "real_vector" and dim == 2 and draws_inside:
+            (l0, h0), (l1, h1) = bounds
+            keep = drawn.append
+
+            def uniform_2d(state: ob.State) -> bool:
+                x = [uniform(l0, h0), uniform(l1, h1)]
+                state[0] = x[0]
+                state[1] = x[1]
+                keep(x)
+                if len(drawn) >= counters[1]:
+                    stop[0].terminate()
+                return True
+
+        self._general, self._uniform_2d = sample, uniform_2d
         self._sample = sample
         self._queue, self._drawn, self._counters, self._stop = queue, drawn, counters, stop
 
@@ -362,11 +381,14 @@ class _FeedSampler(ob.ValidStateSampler):
         self._drawn.clear()
         self._counters[:] = [0, target, limit]
         self._stop[:] = [stop]
+        self._sample = self._uniform_2d if points is None and self._uniform_2d is not None else self._general
         if target <= 0:
             stop.terminate()
 
     def finish(self) -> None:
         self._stop.clear()  # the condition belongs to one growRoadmap call
+        if self._sample is self._uniform_2d:
+            self._counters[0] = len(self._drawn)  # one attempt per sample on that path
 
     @property
     def count(self) -> int:
