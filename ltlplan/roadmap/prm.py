@@ -329,9 +329,12 @@ class _FeedSampler(ob.ValidStateSampler):
         # not; where that end is at most hi on every position axis, every uniform draw is inside D and needs
         # no check (about a microsecond per sample at a million samples). Queued points are always checked.
         draws_inside = all((hi - lo) + lo <= hi for lo, hi in bounds[:len(spec.bounds)])
-        # The batch in progress: queue (popped from the end), drawn points, [attempts, target, limit], stop.
+        # The batch in progress: queue (popped from the end), the drawn points' coordinates one after the
+        # other, [attempts, target coordinates, limit], stop. Flat floats, not a list per point: a million
+        # small lists are a million objects for Python's cycle collector, whose passes over them cost up
+        # to a second at a million samples; floats are not tracked.
         queue: list[list[float]] = []
-        drawn: list[list[float]] = []
+        drawn: list[float] = []
         counters = [0, 0, 0]
         stop: list[ob.PlannerTerminationCondition] = []
         fix_heading = spec.kind != "real_vector"  # a pose's third entry; a 3-D point's z is left alone
@@ -347,25 +350,26 @@ class _FeedSampler(ob.ValidStateSampler):
             write(state, x)
             if (queued or not draws_inside) and not valid(x):
                 return False
-            drawn.append(x)
+            drawn.extend(x)
             if len(drawn) >= counters[1]:
                 stop[0].terminate()
             return True
 
         # The common case in full: uniform draws of a 2-D point robot, all inside D. Every draw is a
         # sample, so there are no attempts to count and no limit to watch; the state is written in place.
-        # This body is a third of a microsecond cheaper per sample than the general one above (measured:
-        # 0.77 against 1.15 µs of Python per call), about 0.4 s at a million samples.
+        # This body costs about two thirds of the general one above in Python per sample.
         uniform_2d = None
         if spec.kind == "real_vector" and dim == 2 and draws_inside:
             (l0, h0), (l1, h1) = bounds
             keep = drawn.append
 
             def uniform_2d(state: ob.State) -> bool:
-                x = [uniform(l0, h0), uniform(l1, h1)]
-                state[0] = x[0]
-                state[1] = x[1]
+                x = uniform(l0, h0)
+                y = uniform(l1, h1)
+                state[0] = x
+                state[1] = y
                 keep(x)
+                keep(y)
                 if len(drawn) >= counters[1]:
                     stop[0].terminate()
                 return True
@@ -379,7 +383,7 @@ class _FeedSampler(ob.ValidStateSampler):
         """Begin a batch: ``stop.terminate()`` after ``target`` samples or more than ``limit`` attempts."""
         self._queue[:] = [] if points is None else points.tolist()[::-1]  # popped from the end
         self._drawn.clear()
-        self._counters[:] = [0, target, limit]
+        self._counters[:] = [0, target * self._dim, limit]
         self._stop[:] = [stop]
         self._sample = self._uniform_2d if points is None and self._uniform_2d is not None else self._general
         if target <= 0:
@@ -388,11 +392,11 @@ class _FeedSampler(ob.ValidStateSampler):
     def finish(self) -> None:
         self._stop.clear()  # the condition belongs to one growRoadmap call
         if self._sample is self._uniform_2d:
-            self._counters[0] = len(self._drawn)  # one attempt per sample on that path
+            self._counters[0] = self.count  # one attempt per sample on that path
 
     @property
     def count(self) -> int:
-        return len(self._drawn)
+        return len(self._drawn) // self._dim
 
     @property
     def attempts(self) -> int:
