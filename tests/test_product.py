@@ -437,21 +437,27 @@ def test_product_graph_is_exactly_the_reachable_brute_force_product(case, direct
     assert got == {(a, b): w for (a, b), w in arcs.items() if a in reached}
 
 
+def _product_and_candidates(case):
+    """The product of a random case, its strongly connected components and its candidates (accepting
+    states in non-trivial components; none for an empty product)."""
+    n, _, edges, lengths, label_index, table, accepting = case
+    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting)
+    if product.num_states == 0:
+        return product, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    _, scc = csgraph.connected_components(product.graph, directed=True, connection="strong")
+    return product, scc, np.flatnonzero(product.accepting & (np.bincount(scc)[scc] >= 2))
+
+
 @given(random_products(max_vertices=7, max_states=3), st.data())
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_group_bound_equals_the_two_layer_walk_by_brute_force(case, data):
     """R_S(p) = min over p' in S and e of d(s, e) plus a walk p' -> e -> p of at least one edge."""
     from ltlplan.planning.product import _Component
 
-    n, _, edges, lengths, label_index, table, accepting = case
-    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting)
-    if product.num_states == 0:
-        return
-    graph = product.graph
-    _, scc = csgraph.connected_components(graph, directed=True, connection="strong")
-    candidates = np.flatnonzero(product.accepting & (np.bincount(scc)[scc] >= 2))
+    product, scc, candidates = _product_and_candidates(case)
     if len(candidates) == 0:
         return
+    graph = product.graph
     c = scc[candidates[0]]
     members = np.flatnonzero(scc == c)
     cands = candidates[scc[candidates] == c]
@@ -482,15 +488,10 @@ def test_group_bound_equals_the_two_layer_walk_by_brute_force(case, data):
 def test_initial_bounds_are_the_cheapest_edges_inside_the_component_by_brute_force(case):
     from ltlplan.planning.product import _initial_bounds
 
-    n, _, edges, lengths, label_index, table, accepting = case
-    product = product_arrays(n, edges, lengths, label_index, table, 0, accepting)
-    if product.num_states == 0:
-        return
-    graph = product.graph
-    _, scc = csgraph.connected_components(graph, directed=True, connection="strong")
-    candidates = np.flatnonzero(product.accepting & (np.bincount(scc)[scc] >= 2))
+    product, scc, candidates = _product_and_candidates(case)
     if len(candidates) == 0:
         return
+    graph = product.graph
     ds = csgraph.dijkstra(graph, indices=product.initial, min_only=True)
     by_component = np.argsort(scc, kind="stable")
     starts = np.searchsorted(scc[by_component], np.arange(scc.max() + 2))

@@ -78,11 +78,12 @@ Robot = str | MotionModel
 _CHECK_CHUNK = 1 << 17
 # Candidate pairs in one batch from which the pairs far from every boundary skip the geometric test.
 _CLEAR_MIN_PAIRS = 1 << 16
-# Bytes per expected edge, measured: the peak resident memory of roadmap + product + lasso search above
-# the interpreter's, divided by the edges (benchmarks/scale.py: 231 B at m = 10⁶ and 244 B at 3·10⁵ on
-# fig1, about 250 B on many_goals, for the report's formula, 4–5 product edges per roadmap edge). The
-# peak is the product's construction; the roadmap alone peaks at about 130 B per edge (the neighbour
-# search's candidate pairs, the check's temporaries, the edge list and its sort keys). Rounded up.
+# Bytes per expected edge, measured: the peak resident memory of roadmap + product + lasso search,
+# whole process, divided by the edges (benchmarks/scale.py, the report's formula, 4–5 product edges per
+# roadmap edge: 231 B at m = 10⁶ on fig1 and about 250 B on many_goals with the numpy product; 195 B and
+# 214 B since the product and the search's group bound are compiled loops). The roadmap alone peaks at
+# about 130 B per edge (the neighbour search's candidate pairs, the check's temporaries, the edge list
+# and its sort keys). Kept at the older, larger figure: other formulas make larger products.
 _BYTES_PER_EDGE = 260.0
 
 
