@@ -10,7 +10,7 @@ The roadmap builder (:mod:`ltlplan.roadmap.prm`) knows nothing about how a robot
 * its **distance** between batches of states (numpy), which is the edge cost;
 * its **steering**: the path between two states (a straight segment, a Dubins or Reeds–Shepp curve),
   as dense polylines for outputs and drawings;
-* its **candidate pairs**: a superset of the pairs within distance r, from a k-d tree;
+* its **candidate pairs**: a superset of the pairs within distance r, from a grid of cells;
 * its **batch edge check**: given the map, start and end states and r, which pairs are edges of [spec §2]
   read along the model's path (exact, rejecting only where rounding could matter);
 * a **lifting** of sampled points to states (a heading for a car), for guided samplers.

@@ -17,8 +17,9 @@ along the three things the guided sampler reads:
 
 The anytime planner that grows a roadmap until a plan exists calls the planner, so it lives with it
 (:mod:`ltlplan.planning.anytime`): planning imports roadmap, never the reverse. The one exception is
-:mod:`ltlplan.planning.product`, which imports numpy and scipy only: the lattice lead and the from-scratch
-product read use its :func:`~ltlplan.planning.product.product_arrays`, the package's product construction.
+:mod:`ltlplan.planning.product`, which imports nothing of the roadmap (numpy, scipy and its own compiled
+loops): the lattice lead and the from-scratch product read use its
+:func:`~ltlplan.planning.product.product_arrays`, the package's product construction.
 The incremental read (:class:`IncrementalReach`) is that construction restricted to the reached states
 and done in pieces as batches arrive, which a from-scratch builder cannot do.
 
