@@ -534,3 +534,20 @@ def test_grid_neighbour_search_finds_exactly_the_k_d_trees_pairs(n, dim, radius,
     # The k-d tree and the grid compute squared distances alike; borderline pairs agree up to rounding.
     d = {p: float(np.linalg.norm(points[p[0]] - points[p[1]])) for p in found ^ expected}
     assert all(abs(v - radius) <= 1e-12 * max(1.0, radius) for v in d.values())
+
+
+def test_clearing_prms_list_on_a_non_metric_space_keeps_the_same_dubins_roadmap(fig1):
+    # OMPL's Dubins space is not a metric, so PRM keeps its milestones in a linear list that it scans for
+    # every new one; the builder clears PRM's roadmap every few dozen milestones (linear sampling time).
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(prm, "_NON_METRIC_BATCH", 2**40)  # never cleared: the quadratic original
+        kept = build_roadmap(fig1, 300, 0.3, seed=4, robot="dubins", turning_radius=0.05)
+    assert prm._NON_METRIC_BATCH < 300
+    with RoadmapBuilder(fig1, 0.3, seed=4, robot="dubins", turning_radius=0.05) as builder:
+        assert builder._ompl is not None and builder._ompl.clear_every == prm._NON_METRIC_BATCH
+        builder.add_samples(120)
+        builder.add_samples(180)
+        cleared = builder.transition_system()
+    np.testing.assert_array_equal(cleared.points, kept.points)
+    np.testing.assert_array_equal(cleared.edges, kept.edges)
+    np.testing.assert_array_equal(cleared.edge_lengths, kept.edge_lengths)

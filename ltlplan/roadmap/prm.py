@@ -78,6 +78,8 @@ Robot = str | MotionModel
 _CHECK_CHUNK = 1 << 17
 # Candidate pairs in one batch from which the pairs far from every boundary skip the geometric test.
 _CLEAR_MIN_PAIRS = 1 << 16
+# Milestones after which PRM's roadmap is cleared on a space that is not a metric (see _OmplPrm).
+_NON_METRIC_BATCH = 50
 # Bytes per expected edge, measured: the peak resident memory of roadmap + product + lasso search,
 # whole process, divided by the edges (benchmarks/scale.py, the report's formula, 4–5 product edges per
 # roadmap edge: 231 B at m = 10⁶ on fig1 and about 250 B on many_goals with the numpy product; 195 B and
@@ -445,9 +447,27 @@ class _OmplPrm:
         self.read, self.write = read, write
         self.space, self.si, self.prm = space, si, prm
         self.checker, self.validator, self.sampler = checker, validator, sampler
+        # On a space that is not a metric (OMPL's asymmetric Dubins space) PRM keeps its milestones in a
+        # linear nearest-neighbour list, and its connection strategy copies and scans that whole list for
+        # every new milestone even when it connects nothing: sampling grows with the square of m (4,000
+        # Dubins samples took 4.9 s, 20,000 about two minutes). When PRM connects nothing itself, its
+        # roadmap is only where the vertices pass through (the builder keeps its own copy of every one),
+        # so it is cleared every few dozen milestones: the same draws in the same order, in linear time
+        # (20,000 Dubins samples in 0.35 s).
+        self.clear_every = _NON_METRIC_BATCH if prm_neighbors == 0 and not space.isMetricSpace() else None
 
     def grow(self, count: int, queue: np.ndarray | None) -> np.ndarray:
         """Let PRM add ``count`` milestones (the queued points first); return them in PRM's order."""
+        if self.clear_every is None or count == 0:
+            return self._grow(count, queue)
+        parts = []
+        for first in range(0, count, self.clear_every):
+            part = min(self.clear_every, count - first)
+            parts.append(self._grow(part, None if queue is None else queue[first:first + part]))
+            self.prm.clear()
+        return np.concatenate(parts)
+
+    def _grow(self, count: int, queue: np.ndarray | None) -> np.ndarray:
         sampler = self.sampler
         ptc = ob.plannerNonTerminatingCondition()
         sampler.start(queue, count, 100 * count + 1000, ptc)
