@@ -51,6 +51,8 @@ _GRID_CELLS = 2048
 _GRID_SAMPLES = 1 << 21
 # Segments in one batch from which the few-regions path screens them with the raster first.
 _GRID_MIN_SEGMENTS = 1 << 16
+# Boundary edges per piece for cutting segments at crossings (see _piece_geometry).
+_PIECE_EDGES = 32
 # From this many 2-D regions on, candidate pairs come from an STRtree instead of a loop over regions.
 TREE_MIN_REGIONS = 32
 
@@ -322,6 +324,35 @@ class SimpleEdgeRule:
         return np.concatenate(verts) if verts else np.zeros((0, 2)), offsets, counts, *sets
 
     @cached_property
+    def _piece_geometry(self) -> tuple[np.ndarray, np.ndarray, shapely.STRtree]:
+        """Every region's boundary cut into pieces of at most ``_PIECE_EDGES`` consecutive edges (each a
+        multi-line of its edges), their regions, and a tree of their envelopes (grown by tol)."""
+        pieces: list[shapely.Geometry] = []
+        owner: list[int] = []
+        for k, (a, b) in enumerate(self._region_edge_ends):
+            for first in range(0, len(a), _PIECE_EDGES):
+                edges = np.stack([a[first:first + _PIECE_EDGES], b[first:first + _PIECE_EDGES]], axis=1)
+                pieces.append(shapely.multilinestrings(shapely.linestrings(edges)))
+                owner.append(k)
+        geoms = np.array(pieces, dtype=object)
+        tol = self._tol
+        lo_x, lo_y, hi_x, hi_y = shapely.bounds(geoms).T if len(geoms) else np.zeros((4, 0))
+        tree = shapely.STRtree(shapely.box(lo_x - tol, lo_y - tol, hi_x + tol, hi_y + tol))
+        return geoms, np.array(owner, dtype=np.intp), tree
+
+    @property
+    def _pieces(self) -> np.ndarray:
+        return self._piece_geometry[0]
+
+    @property
+    def _piece_owner(self) -> np.ndarray:
+        return self._piece_geometry[1]
+
+    @property
+    def _piece_tree(self) -> shapely.STRtree:
+        return self._piece_geometry[2]
+
+    @cached_property
     def _vertex_tree(self) -> shapely.STRtree:
         """Every region vertex as a box of half-side tol: envelope queries find the vertices near a line."""
         v, tol = self._edge_sets[0], self._tol
@@ -588,9 +619,17 @@ class SimpleEdgeRule:
         tt = np.clip(np.einsum("ij,ij->i", w, v) / np.einsum("ij,ij->i", v, v), 0.0, 1.0)
         ambiguous[vs[np.linalg.norm(w - tt[:, None] * v, axis=1) < tol]] = True
         hit = shapely.intersects(self.map._boundaries[reg], lines)
-        inter = shapely.intersection(lines[hit], self.map._boundaries[reg[hit]])
+        # The crossings, cut against pieces of a few dozen boundary edges near each segment rather than a
+        # region's whole boundary: GEOS's intersection walks every edge of its argument (the walls of a
+        # map run to thousands), the pieces' tree picks the few a segment can meet. The points are the
+        # same: each is the crossing of the segment with one edge.
+        hit_lines, hit_reg = lines[hit], reg[hit]
+        q_line, q_piece = self._piece_tree.query(hit_lines)
+        same = self._piece_owner[q_piece] == hit_reg[q_line]
+        q_line, q_piece = q_line[same], q_piece[same]
+        inter = shapely.intersection(hit_lines[q_line], self._pieces[q_piece])
         xy, idx = shapely.get_coordinates(inter, return_index=True)
-        bseg = seg[hit][idx]
+        bseg = seg[hit][q_line[idx]]
         # A crossing next to slanted edges of two regions: they may share the edge or leave a sliver.
         first, cnt = np.searchsorted(seg, bseg, "left"), np.searchsorted(seg, bseg, "right")
         bp, pj = ranges(first, cnt - first)
