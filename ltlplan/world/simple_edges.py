@@ -340,18 +340,6 @@ class SimpleEdgeRule:
         tree = shapely.STRtree(shapely.box(lo_x - tol, lo_y - tol, hi_x + tol, hi_y + tol))
         return geoms, np.array(owner, dtype=np.intp), tree
 
-    @property
-    def _pieces(self) -> np.ndarray:
-        return self._piece_geometry[0]
-
-    @property
-    def _piece_owner(self) -> np.ndarray:
-        return self._piece_geometry[1]
-
-    @property
-    def _piece_tree(self) -> shapely.STRtree:
-        return self._piece_geometry[2]
-
     @cached_property
     def _vertex_tree(self) -> shapely.STRtree:
         """Every region vertex as a box of half-side tol: envelope queries find the vertices near a line."""
@@ -623,11 +611,12 @@ class SimpleEdgeRule:
         # region's whole boundary: GEOS's intersection walks every edge of its argument (the walls of a
         # map run to thousands), the pieces' tree picks the few a segment can meet. The points are the
         # same: each is the crossing of the segment with one edge.
+        pieces, piece_owner, piece_tree = self._piece_geometry
         hit_lines, hit_reg = lines[hit], reg[hit]
-        q_line, q_piece = self._piece_tree.query(hit_lines)
-        same = self._piece_owner[q_piece] == hit_reg[q_line]
+        q_line, q_piece = piece_tree.query(hit_lines)
+        same = piece_owner[q_piece] == hit_reg[q_line]
         q_line, q_piece = q_line[same], q_piece[same]
-        inter = shapely.intersection(hit_lines[q_line], self._pieces[q_piece])
+        inter = shapely.intersection(hit_lines[q_line], pieces[q_piece])
         xy, idx = shapely.get_coordinates(inter, return_index=True)
         bseg = seg[hit][q_line[idx]]
         # A crossing next to slanted edges of two regions: they may share the edge or leave a sliver.
