@@ -24,6 +24,7 @@ from __future__ import annotations
 import itertools
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,6 +165,28 @@ class MotionModel(ABC):
         if self.turning_radius is not None:
             out["turning_radius"] = self.turning_radius
         return out
+
+
+def euclidean_lengths(columns: Iterable[tuple[np.ndarray, np.ndarray]], count: int) -> np.ndarray:
+    """Row-wise Euclidean lengths |b − a| from the coordinates taken one axis at a time: ``(a_k, b_k)``.
+
+    sqrt(Σ_k (b_k − a_k)²), summed in coordinate order: for rows this short (fewer than 8 coordinates) the
+    arithmetic of ``np.linalg.norm(b - a, axis=1)`` bit for bit, so "length ≤ r" means one thing for the
+    edge test, the edge costs and ``Plan.verify()``; it is several times faster and, when the columns are
+    gathered lazily, needs no (E, n) temporaries.
+
+    Examples
+    --------
+    >>> a, b = np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[3.0, 4.0], [1.0, 2.0]])
+    >>> euclidean_lengths(zip(a.T, b.T), 2).tolist()
+    [5.0, 1.0]
+    """
+    total = np.zeros(count)
+    for a, b in columns:
+        d = b - a
+        d *= d
+        total += d
+    return np.sqrt(total)
 
 
 def euclidean_pairs(points: np.ndarray, start: int, radius: float) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltlplan.motion.base import MotionModel, SpaceSpec, refuse_heading
+from ltlplan.motion.base import MotionModel, SpaceSpec, euclidean_lengths, refuse_heading
 from ltlplan.world.regions import RegionMap
 
 
@@ -39,14 +39,7 @@ class PointRobot(MotionModel):
 
     def distance(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         starts, ends = np.asarray(starts, float), np.asarray(ends, float)
-        # sqrt(Σ_k d_k²) summed in coordinate order, one coordinate at a time: for rows this short the
-        # arithmetic of ``np.linalg.norm(ends - starts, axis=1)`` bit for bit, in a tenth of its time.
-        total = np.zeros(len(starts))
-        for k in range(starts.shape[1]):
-            d = ends[:, k] - starts[:, k]
-            d *= d
-            total += d
-        return np.sqrt(total)
+        return euclidean_lengths(zip(starts.T, ends.T, strict=True), len(starts))
 
     def edge_mask(self, region_map: RegionMap, starts: np.ndarray, ends: np.ndarray,
                   radius: float) -> np.ndarray:

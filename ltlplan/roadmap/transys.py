@@ -20,6 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ltlplan.errors import InputError
+from ltlplan.motion.base import euclidean_lengths
 from ltlplan.world.regions import RegionMap
 from ltlplan.world.scenario import PROPOSITION_RE
 
@@ -294,16 +295,9 @@ class TransitionSystem:
             return self.edge_costs
         if len(self.edges) == 0:
             return np.zeros(0)
-        # sqrt(Σ_k d_k²) summed in coordinate order, one coordinate at a time (no (E, n) temporaries): for
-        # rows this short it is the arithmetic of ``np.linalg.norm(d, axis=1)``, bit for bit.
+        # One coordinate gathered at a time: no (E, n) temporaries.
         i, j = self.edges[:, 0], self.edges[:, 1]
-        total = np.zeros(len(i))
-        for k in range(self.points.shape[1]):
-            column = self.points[:, k]
-            d = column[j] - column[i]
-            d *= d
-            total += d
-        return np.sqrt(total)
+        return euclidean_lengths(((column[i], column[j]) for column in self.points.T), len(i))
 
     @cached_property
     def adjacency(self) -> sp.csr_matrix:
