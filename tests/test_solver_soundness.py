@@ -58,3 +58,118 @@ def test_policy_lower_bounds_the_policys_exact_value(method):
         assert r.policy_lower is not None and np.all(r.policy_lower <= exact + 1e-12)
         assert r.policy_gap <= r.epsilon + 1e-12
         assert np.all(r.lower <= exact + 2 * r.epsilon + 1e-12)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The compiled pieces of the numerical solve, each against a plain reference
+
+
+def _random_chain(rng: np.random.Generator, n: int, blocks: int, leak: float = 0.2) -> sp.csr_matrix:
+    """A substochastic chain on n states: ``blocks`` groups, each a cycle (one strongly connected
+    component, possibly large), plus random entries toward lower groups and ``leak`` of mass lost."""
+    group = np.sort(rng.integers(0, blocks, size=n))
+    rows, cols, vals = [], [], []
+    for s in range(n):
+        same = np.flatnonzero(group == group[s])
+        lower = np.flatnonzero(group < group[s])
+        succ = [same[(np.searchsorted(same, s) + 1) % same.size]]
+        succ += list(rng.choice(same, size=min(2, same.size)))
+        if lower.size:
+            succ += list(rng.choice(lower, size=min(3, lower.size)))
+        w = rng.random(len(succ))
+        w *= (1.0 - leak * rng.random()) / w.sum()
+        rows += [s] * len(succ)
+        cols += succ
+        vals += list(w)
+    A = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    A.sum_duplicates()
+    perm = rng.permutation(n)
+    return sp.csr_matrix(A[perm][:, perm])
+
+
+@pytest.mark.parametrize("n, blocks", [(1, 1), (40, 40), (60, 7), (300, 2), (200, 1)])
+def test_chain_solve_equals_a_dense_solve(n, blocks):
+    """Component by component (small blocks) or through SuperLU (a component over the dense limit, or
+    components out of order): the same solution as numpy's dense solve, with two right-hand sides."""
+    from ltlplan.mdp.reachability import _solve_chain
+
+    rng = np.random.default_rng(n * 7 + blocks)
+    A = _random_chain(rng, n, blocks)
+    rhs = rng.random((n, 2))
+    ref = np.linalg.solve(np.eye(n) - A.toarray(), rhs)
+    x = _solve_chain(A, rhs)
+    assert x.shape == (n, 2)
+    assert np.allclose(x, ref, rtol=1e-10, atol=1e-12)
+    assert np.allclose(_solve_chain(A, rhs[:, 0]), ref[:, 0], rtol=1e-10, atol=1e-12)
+
+
+def test_chain_solve_kernel_statuses():
+    """The kernel solves only what it can vouch for: components in scipy's sinks-first order and no
+    larger than the dense limit (else status 1, for SuperLU), and stops at an exact zero pivot (status 2)."""
+    import scipy.sparse.csgraph as csgraph
+
+    from ltlplan.mdp import _kernels
+
+    rng = np.random.default_rng(3)
+    A = _random_chain(rng, 80, 10)
+    rhs = rng.random((80, 1))
+    k, label = csgraph.connected_components(A, directed=True, connection="strong")
+    x, status = _kernels.chain_solve(A.indptr, A.indices, A.data, rhs, label, k, 128)
+    assert status == 0    # scipy's numbering is sinks first; the fast path depends on it
+    assert np.allclose(x, np.linalg.solve(np.eye(80) - A.toarray(), rhs), rtol=1e-10, atol=1e-12)
+    _, status = _kernels.chain_solve(A.indptr, A.indices, A.data, rhs, k - 1 - label, k, 128)
+    assert status == 1    # sources first: an entry leads to an unsolved component
+    _, status = _kernels.chain_solve(A.indptr, A.indices, A.data, rhs, label, k, 1)
+    assert k < 80 and status == 1    # a component over the limit
+    for dense in (np.array([[1.0]]), np.array([[0.0, 1.0], [1.0, 0.0]])):
+        S = sp.csr_matrix(dense)
+        k, label = csgraph.connected_components(S, directed=True, connection="strong")
+        _, status = _kernels.chain_solve(S.indptr, S.indices, S.data, np.ones((S.shape[0], 1)), label, k, 128)
+        assert status == 2    # a closed class: I - A is singular
+
+
+def test_group_best_is_numpys_product_and_first_argmax():
+    """The fused pass gives the bits of ``A @ x + b``, its first maximal row per group and Q at sigma."""
+    from ltlplan.mdp import _kernels
+
+    rng = np.random.default_rng(5)
+    sizes = rng.integers(1, 5, size=200)
+    group = np.concatenate([[0], np.cumsum(sizes)])
+    A = sp.random(int(group[-1]), 150, density=0.05, random_state=6, format="csr")
+    A.data = np.round(A.data, 1)          # ties between rows
+    x = np.round(rng.random(150), 1)
+    b = np.round(rng.random(A.shape[0]), 1)
+    sigma = group[:-1] + rng.integers(0, sizes)
+    best, arg, current = _kernels.group_best(A.indptr, A.indices, A.data, b, group, x, sigma)
+    Q = A @ x + b
+    for c in range(sizes.size):
+        block = Q[group[c]:group[c + 1]]
+        assert best[c] == block.max() and arg[c] == group[c] + int(np.argmax(block))
+    assert np.array_equal(current, Q[sigma])
+
+
+def test_sub_rows_is_the_maybe_states_sub_mdp():
+    """One pass builds the maybe-states' local MDP: the rows, the entries among them, the one-step
+    probability into Q^yes and the exits, as slicing the matrix gives them."""
+    from ltlplan.mdp import _kernels
+
+    rng = np.random.default_rng(8)
+    S, k = 60, 3
+    P = sp.random(S * k, S, density=0.08, random_state=9, format="csr")
+    P = sp.csr_matrix(P + sp.csr_matrix((np.ones(S * k), (np.arange(S * k), rng.integers(0, S, S * k)))))
+    row_start = np.arange(0, S * k + 1, k)
+    maybe = rng.random(S) < 0.5
+    yes = ~maybe & (rng.random(S) < 0.5)
+    states = np.flatnonzero(maybe)
+    local = np.full(S, -1)
+    local[states] = np.arange(states.size)
+    rows, group, row_local, indptr, indices, data, b, exits = _kernels.sub_rows(
+        P.indptr, P.indices, P.data, row_start, states, local, yes, np.int32)
+    expect_rows = (states[:, None] * k + np.arange(k)).ravel()
+    assert np.array_equal(rows, expect_rows) and np.array_equal(group, np.arange(0, rows.size + 1, k))
+    assert np.array_equal(row_local, np.repeat(np.arange(states.size), k))
+    Pm = P[rows].toarray()
+    A = sp.csr_matrix((data, indices, indptr), shape=(rows.size, states.size)).toarray()
+    assert np.array_equal(A, Pm[:, states])
+    assert np.allclose(b, Pm[:, yes].sum(axis=1), rtol=0, atol=1e-15)
+    assert np.array_equal(exits, (Pm[:, ~maybe] > 0).any(axis=1))

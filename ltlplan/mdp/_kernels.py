@@ -1,7 +1,8 @@
-"""Compiled loops of the MDP solvers: reverse graph, Prob0, Prob1E and its policy, MEC rounds, products.
+"""Compiled loops of the MDP solvers: reverse graph, Prob0, Prob1E and its policy, MEC rounds, products,
+and the numerical loops of the solve (sub-MDP, Bellman products, policy chains by components).
 
-The module is a little over 500 lines because it holds every compiled loop of the three modules it
-serves, so that one lazy import brings them all.
+The module is about 690 lines because it holds every compiled loop of the three modules it serves, so that
+one lazy import brings them all; splitting it by caller would load numba's dispatcher for each part anyway.
 
 These are the graph loops of :mod:`ltlplan.mdp.reachability` (Q^no, Q^yes and the almost-sure policy),
 :mod:`ltlplan.mdp.end_components` (the rounds of the MEC fixpoint, the attractor inside accepting end
@@ -34,6 +35,18 @@ Why the results are right (the same fixpoints as [PPFM §5.2], in the textbook f
   with the largest probability of moving to a strictly lower rank, which is positive; the chain stays in X
   and from every state has a positive-probability path down the ranks to a target (rank 0), so it reaches
   the target with probability 1.
+* :func:`sub_rows` copies the rows of the maybe-states with their entries split by where they lead: among
+  the maybe-states (renumbered), into Q^yes (summed into ``b``), elsewhere (only flagged as an exit).
+* :func:`group_best` is the Bellman product ``A x + b`` with the best row of every state, summed in the
+  order of scipy's matrix-vector product, so policy iteration sees the numbers numpy would give it.
+* :func:`chain_solve` solves a policy's system ``(I - A) x = b``. Numbered so that every entry leads to
+  the same or an earlier strongly connected component, the matrix is block lower triangular: solving the
+  components in order, everything a component's rows refer to outside it is known, and what is left is
+  that component's own small system, solved by Gaussian elimination with partial pivoting (a singleton is
+  one division). This is the exact solution, as LU's is, up to rounding: the certificates that follow
+  check the bounds built from it, not trust it. The kernel verifies the order at every entry rather than
+  rely on how scipy numbers components, and reports a broken order, a component too large to solve
+  densely, or a zero pivot, instead of guessing.
 """
 
 from __future__ import annotations
@@ -475,6 +488,186 @@ def attractor_choice(indptr, indices, data, row_start, rev_ptr, rev_row, row_sta
                 best = score
                 choice[s] = r - row_start[s]
     return dist, choice
+
+
+@nb.njit(cache=True)
+def sub_rows(indptr, indices, data, row_start, states, local, yes, index_dtype):  # pragma: no cover
+    """The rows of ``states`` (ascending global numbers; ``local`` (S,) their local numbers, -1 elsewhere)
+    as a local MDP in one pass: (global row per local row, group starts, local state per row, the CSR
+    arrays of the entries among ``states`` renumbered locally, the probability of moving into ``yes`` in
+    one step (summed in entry order from 0), whether the row has an entry outside ``states``)."""
+    n = states.size
+    m = 0
+    inner = 0
+    for i in range(n):
+        s = states[i]
+        m += row_start[s + 1] - row_start[s]
+        for e in range(indptr[row_start[s]], indptr[row_start[s + 1]]):
+            if local[indices[e]] >= 0:
+                inner += 1
+    rows = np.empty(m, dtype=np.int64)
+    group = np.empty(n + 1, dtype=np.int64)
+    row_local = np.empty(m, dtype=np.int64)
+    a_indptr = np.empty(m + 1, dtype=index_dtype)
+    a_indices = np.empty(inner, dtype=index_dtype)
+    a_data = np.empty(inner, dtype=data.dtype)
+    b = np.empty(m, dtype=data.dtype)
+    exits = np.zeros(m, dtype=np.bool_)
+    j = 0
+    k = 0
+    group[0] = 0
+    a_indptr[0] = 0
+    for i in range(n):
+        s = states[i]
+        for r in range(row_start[s], row_start[s + 1]):
+            rows[j] = r
+            row_local[j] = i
+            into_yes = 0.0
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                if local[t] >= 0:
+                    a_indices[k] = local[t]
+                    a_data[k] = data[e]
+                    k += 1
+                else:
+                    exits[j] = True
+                    if yes[t]:
+                        into_yes += data[e]
+            b[j] = into_yes
+            j += 1
+            a_indptr[j] = k
+        group[i + 1] = j
+    return rows, group, row_local, a_indptr, a_indices, a_data, b, exits
+
+
+@nb.njit(cache=True)
+def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # pragma: no cover - compiled
+    """Solve ``(I - A) x = rhs`` (``rhs`` (n, k)) one strongly connected component of A at a time.
+
+    ``label`` numbers the components so that every entry of A leads to a component of the same or a
+    smaller number (sinks first), which makes ``I - A`` block triangular: taking the components in
+    order, each block's outside entries are already solved and move to its right-hand side. A singleton
+    divides by ``1 - A_ss``; a larger block (at most ``max_block`` states) is solved densely by Gaussian
+    elimination with partial pivoting. Returns (x, status): 0 solved; 1 an entry breaks the order or a
+    block is larger than ``max_block`` (nothing is claimed: use a general solver); 2 a pivot is 0 (the
+    system is singular in floating point).
+    """
+    n = label.size
+    k = rhs.shape[1]
+    x = np.zeros((n, k), dtype=np.float64)
+    start = np.zeros(n_labels + 1, dtype=np.int64)
+    for s in range(n):
+        start[label[s] + 1] += 1
+    for c in range(n_labels):
+        start[c + 1] += start[c]
+    members = np.empty(n, dtype=np.int64)
+    fill = start[:-1].copy()
+    for s in range(n):
+        members[fill[label[s]]] = s
+        fill[label[s]] += 1
+    pos = np.full(n, -1, dtype=np.int64)
+    acc = np.empty(k, dtype=np.float64)
+    for c in range(n_labels):
+        size = start[c + 1] - start[c]
+        if size == 1:
+            s = members[start[c]]
+            diag = 0.0
+            for j in range(k):
+                acc[j] = rhs[s, j]
+            for e in range(indptr[s], indptr[s + 1]):
+                t = indices[e]
+                if t == s:
+                    diag += data[e]
+                elif label[t] > c:
+                    return x, 1
+                else:
+                    for j in range(k):
+                        acc[j] += data[e] * x[t, j]
+            denom = 1.0 - diag
+            if not denom > 0.0:
+                return x, 2
+            for j in range(k):
+                x[s, j] = acc[j] / denom
+            continue
+        if size > max_block:
+            return x, 1
+        M = np.zeros((size, size), dtype=np.float64)
+        r = np.empty((size, k), dtype=np.float64)
+        for i in range(size):
+            pos[members[start[c] + i]] = i
+        for i in range(size):
+            s = members[start[c] + i]
+            M[i, i] = 1.0
+            for j in range(k):
+                r[i, j] = rhs[s, j]
+            for e in range(indptr[s], indptr[s + 1]):
+                t = indices[e]
+                if label[t] == c:
+                    M[i, pos[t]] -= data[e]
+                elif label[t] > c:
+                    return x, 1
+                else:
+                    for j in range(k):
+                        r[i, j] += data[e] * x[t, j]
+        for i in range(size):                       # elimination with partial pivoting
+            p = i
+            for h in range(i + 1, size):
+                if abs(M[h, i]) > abs(M[p, i]):
+                    p = h
+            if M[p, i] == 0.0:
+                return x, 2
+            if p != i:
+                for h in range(size):
+                    M[i, h], M[p, h] = M[p, h], M[i, h]
+                for j in range(k):
+                    r[i, j], r[p, j] = r[p, j], r[i, j]
+            for h in range(i + 1, size):
+                f = M[h, i] / M[i, i]
+                if f != 0.0:
+                    for g in range(i, size):
+                        M[h, g] -= f * M[i, g]
+                    for j in range(k):
+                        r[h, j] -= f * r[i, j]
+        for i in range(size - 1, -1, -1):           # back substitution
+            for j in range(k):
+                total = r[i, j]
+                for h in range(i + 1, size):
+                    total -= M[i, h] * r[h, j]
+                r[i, j] = total / M[i, i]
+        for i in range(size):
+            s = members[start[c] + i]
+            pos[s] = -1
+            for j in range(k):
+                x[s, j] = r[i, j]
+    return x, 0
+
+
+@nb.njit(cache=True)
+def group_best(indptr, indices, data, b, group, x, sigma):  # pragma: no cover - compiled
+    """For every row group c of the matrix (rows ``group[c] .. group[c+1] - 1``): the largest
+    ``Q_r = (A x)_r + b_r``, the first row attaining it, and ``Q`` at row ``sigma[c]`` (when ``sigma`` has
+    an entry per group). Each ``(A x)_r`` is summed in entry order from 0, as scipy's matrix-vector
+    product does, so the values are those of ``A @ x + b``."""
+    nc = group.size - 1
+    best = np.empty(nc, dtype=np.float64)
+    arg = np.empty(nc, dtype=np.int64)
+    current = np.empty(nc if sigma.size == nc else 0, dtype=np.float64)
+    for c in range(nc):
+        top = -np.inf
+        at = group[c]
+        for r in range(group[c], group[c + 1]):
+            total = 0.0
+            for e in range(indptr[r], indptr[r + 1]):
+                total += data[e] * x[indices[e]]
+            value = total + b[r]
+            if value > top:
+                top = value
+                at = r
+            if current.size and r == sigma[c]:
+                current[c] = value
+        best[c] = top
+        arg[c] = at
+    return best, arg, current
 
 
 @nb.njit(cache=True)

@@ -20,7 +20,7 @@ Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long f
 1. Q^no and Q^yes come from graph fixpoints (exact).
 2. The maximal end components (MECs) of the maybe-states are collapsed; in the quotient every policy leaves
    the maybe-states almost surely, so each policy's linear system ``(I - A_σ) x = b_σ`` is nonsingular and
-   policy iteration with sparse LU solves converges to the unique Bellman fixpoint.
+   policy iteration with exact solves of these systems converges to the unique Bellman fixpoint.
 3. **Lower bound**: the optimal quotient policy is lifted to the original MDP (inside a MEC: walk to the
    member that takes the exit choice), its chain is solved, and ``l = x - η w`` (``w`` the expected number of
    steps in the maybe-states) is checked to satisfy ``l <= B_σ(l)``; since the lifted chain is checked to be
@@ -36,11 +36,15 @@ Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long f
 
 The maximal end components of step 2 come from :mod:`ltlplan.mdp.end_components`, which argues the
 decomposition's correctness. The graph loops of step 1 (the reverse graph, Prob0, Prob1E and the almost-sure
-policy inside Q^yes) are compiled with numba in :mod:`ltlplan.mdp._kernels`, which argues them; the numerical
-steps use scipy (sparse LU, sparse products). This module stays one file of about 750 lines because its parts
-are one argument: the qualitative precomputation, the quotient, the solve and the two certificates share the
-private index structures (``_Structure``, ``_Sub``, ``_Quotient``) and are only sound together; splitting them
-would export those internals without making any part usable alone.
+policy inside Q^yes) are compiled with numba in :mod:`ltlplan.mdp._kernels`, which argues them, and so are
+three numerical loops: the sub-MDP of the maybe-states, the Bellman products with the best choice per state,
+and the solve of a policy's chain one strongly connected component at a time (:func:`_solve_chain`; scipy
+numbers the components, SuperLU takes a chain whose components are large).
+
+This module stays one file of about 770 lines because its parts are one argument: the qualitative
+precomputation, the quotient, the solve and the two certificates share the private index structures
+(``_Structure``, ``_Sub``, ``_Quotient``) and are only sound together; splitting them would export those
+internals without making any part usable alone.
 """
 
 from __future__ import annotations
@@ -55,13 +59,12 @@ import scipy.sparse.linalg as sla
 
 from ltlplan.errors import InputError
 from ltlplan.mdp.end_components import maximal_end_components
-from ltlplan.ragged import ranges
 
 _MARGIN = 1e-13        # slack demanded of every checked inequality: far above the rounding of a short sum
 _IMPROVE_TOL = 1e-13   # policy iteration switches a choice only for a gain above this
 
 #: Peak bytes per transition of building a grid MDP and solving it (CSR matrix, labels, this solver's index
-#: structures, sub-MDP, quotient and LU factors), measured as the peak resident memory of
+#: structures, sub-MDP, quotient and the policy solves), measured as the peak resident memory of
 #: ``grid_mdp_from_labels`` + ``synthesize`` on random 15 %-obstacle maps: 154 B at 200 x 200, 100 B at
 #: 500 x 500 (the fixed overheads amortize). The size checks of [spec §10] use this, with headroom.
 BYTES_PER_TRANSITION = 160
@@ -156,9 +159,6 @@ class _Structure:
         self.rev_likely = np.empty(self.nnz, dtype=bool)
         self.rev_ptr = _kernels.reverse_rows(P.indptr, P.indices, P.data, self.S, self.rev_row,
                                              self.rev_likely)
-
-    def rows_of_states(self, states: np.ndarray) -> np.ndarray:
-        return ranges(self.row_start[states], np.diff(self.row_start)[states])[1]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -282,23 +282,18 @@ class _Sub:
 
 
 def _sub_mdp(st: _Structure, maybe: np.ndarray, yes: np.ndarray) -> _Sub:
+    from ltlplan.mdp import _kernels
+
     states = np.flatnonzero(maybe)
     n = states.size
     loc = np.full(st.S, -1, dtype=np.int64)
     loc[states] = np.arange(n)
-    rows = st.rows_of_states(states)
-    counts = np.diff(st.row_start)[states]
-    group = np.concatenate([[0], np.cumsum(counts)])
-    Pm = st.P[rows]
-    cols = Pm.indices
-    starts = Pm.indptr[:-1]
-    b = np.add.reduceat(np.where(yes[cols], Pm.data, 0.0), starts)
-    inside = loc[cols] >= 0
-    exits = np.add.reduceat((~inside).astype(np.int64), starts) > 0
-    A = sp.csr_matrix((Pm.data[inside], loc[cols[inside]],
-                       np.concatenate([[0], np.cumsum(np.add.reduceat(inside.astype(np.int64), starts))])),
-                      shape=(rows.size, n))
-    return _Sub(states, rows, group, A, b, exits, np.repeat(np.arange(n), counts))
+    P = st.P
+    index = np.int32 if max(P.nnz, P.shape[0]) < 2**31 - 1 else np.int64
+    rows, group, row_local, indptr, indices, data, b, exits = _kernels.sub_rows(
+        P.indptr, P.indices, P.data, st.row_start, states, loc, yes, index)
+    A = sp.csr_matrix((data, indices, indptr), shape=(rows.size, n))
+    return _Sub(states, rows, group, A, b, exits, row_local)
 
 
 def _end_components(sub: _Sub):
@@ -347,31 +342,50 @@ def _quotient(sub: _Sub, mec: np.ndarray, internal: np.ndarray) -> _Quotient:
 
 def _group_argmax(Q: np.ndarray, group: np.ndarray):
     """Per row group: (max value, first row attaining it)."""
-    sizes = np.diff(group)
-    if sizes.size and sizes[0] > 0 and np.all(sizes == sizes[0]):
-        # Equal groups (a grid: four actions everywhere): a reshape does it.
-        k = int(sizes[0])
-        block = Q.reshape(-1, k)
-        arg = np.argmax(block, axis=1)
-        return block[np.arange(block.shape[0]), arg], group[:-1] + arg
-    best = np.maximum.reduceat(Q, group[:-1])
-    owner = np.repeat(np.arange(group.size - 1), np.diff(group))
-    idx = np.where(best[owner] <= Q, np.arange(Q.size), Q.size)
-    return best, np.minimum.reduceat(idx, group[:-1])
+    from ltlplan.mdp import _kernels
+
+    none = np.zeros(Q.size + 1, dtype=np.int64)    # a matrix without entries: Q_r = 0 + Q_r
+    best, arg, _ = _kernels.group_best(none, none[:0], Q[:0], Q, group, Q[:0], none[:0])
+    return best, arg
 
 
 class _SingularError(ArithmeticError):
     """A policy's linear system is singular in floating point (it is not, in exact arithmetic)."""
 
 
+#: Largest strongly connected component of a policy's chain solved densely (elimination costs size³ / 3 per
+#: component); a chain with a larger one goes to sparse LU.
+_DENSE_BLOCK = 64
+
+
 def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
+    """Solve ``(I - A_σ) x = rhs`` for the chain ``A_σ`` (substochastic rows; ``rhs`` (n,) or (n, k)).
+
+    A policy's chain on the maybe-states is nearly acyclic (on grids its strongly connected components
+    have tens of states), so the system is block triangular in the order of its components and is solved
+    one component at a time (:func:`ltlplan.mdp._kernels.chain_solve`), a direct solve like LU without
+    its ordering and factorization of the whole matrix. scipy numbers the components sinks first; the
+    kernel checks that order at every entry and, where it does not hold or a component is large, the
+    system goes to SuperLU instead.
+    """
+    from ltlplan.mdp import _kernels
+
     n = A_sig.shape[0]
-    M = (sp.identity(n, format="csr") - A_sig).tocsc()
-    try:
-        lu = sla.splu(M, permc_spec="COLAMD")
-    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
-        raise _SingularError(str(exc)) from None
-    x = lu.solve(rhs)
+    A_sig = sp.csr_matrix(A_sig)
+    columns = rhs.reshape(n, -1).astype(np.float64)
+    n_labels, label = csgraph.connected_components(A_sig, directed=True, connection="strong")
+    x, status = _kernels.chain_solve(A_sig.indptr, A_sig.indices, A_sig.data, columns, label, n_labels,
+                                     _DENSE_BLOCK)
+    if status == 1:
+        M = (sp.identity(n, format="csr") - A_sig).tocsc()
+        try:
+            lu = sla.splu(M, permc_spec="COLAMD")
+        except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+            raise _SingularError(str(exc)) from None
+        x = lu.solve(columns)
+    elif status == 2:
+        raise _SingularError("a pivot of the chain's system is 0")
+    x = x.reshape(rhs.shape)
     if not np.all(np.isfinite(x)):
         raise _SingularError("non-finite solution")
     return x
@@ -397,20 +411,22 @@ def _policy_iteration(q: _Quotient, sigma: np.ndarray | None = None, max_iter: i
 
 def _improve(A: sp.csr_matrix, b: np.ndarray, group: np.ndarray, sigma: np.ndarray, *, clip: bool,
              max_iter: int):
-    """Maximize ``x = b_σ + A_σ x`` over policies by policy iteration with exact sparse LU evaluations.
+    """Maximize ``x = b_σ + A_σ x`` over policies by policy iteration, each policy evaluated exactly
+    (:func:`_solve_chain`).
 
     After a switch only the states that can reach a switched state change value, so each later evaluation
     solves just that upstream part, with the other values as boundary: the systems shrink quickly.
     Returns (x, sigma, evaluations).
     """
+    from ltlplan.mdp import _kernels
+
     x = _solve_chain(A[sigma], b[sigma])
     if clip:
         x = np.clip(x, 0.0, 1.0)
     it = 1
     while it < max_iter:
-        Q = A @ x + b
-        best, best_row = _group_argmax(Q, group)
-        current = Q[sigma]
+        # Q = A x + b, its best row per group and its value at sigma, in one pass over A.
+        best, best_row, current = _kernels.group_best(A.indptr, A.indices, A.data, b, group, x, sigma)
         improve = best > current + _IMPROVE_TOL * np.maximum(1.0, np.abs(current))
         if not improve.any():
             break
@@ -629,7 +645,7 @@ def max_reachability(P: sp.csr_matrix, row_start: np.ndarray, target: np.ndarray
     (:func:`max_reach_prob0`) and the maybe-states Q^?, on which the values are computed numerically:
 
     ``method="vi"``
-        Policy iteration with sparse LU solves on the maybe-states with their maximal end components
+        Policy iteration with exact linear solves on the maybe-states with their maximal end components
         collapsed (so every policy is proper), then certified bounds: the lower bound is checked against
         the chosen policy's own Bellman operator (it is at most that policy's value), the upper bound is
         checked to be a Bellman super-solution of the original MDP (so it is at least the least fixpoint,
