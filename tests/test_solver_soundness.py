@@ -87,20 +87,28 @@ def _random_chain(rng: np.random.Generator, n: int, blocks: int, leak: float = 0
     return sp.csr_matrix(A[perm][:, perm])
 
 
-@pytest.mark.parametrize("n, blocks", [(1, 1), (40, 40), (60, 7), (300, 2), (200, 1)])
-def test_chain_solve_equals_a_dense_solve(n, blocks):
-    """Component by component (small blocks) or through SuperLU (a component over the dense limit, or
-    components out of order): the same solution as numpy's dense solve, with two right-hand sides."""
-    from ltlplan.mdp.reachability import _solve_chain
+@pytest.mark.parametrize("n, blocks, work, lu", [
+    (1, 1, 5e7, False), (40, 40, 5e7, False), (60, 7, 5e7, False), (300, 2, 5e7, False),
+    (600, 1, 5e7, True), (60, 7, 10.0, True)])
+def test_chain_solve_equals_a_dense_solve(monkeypatch, n, blocks, work, lu):
+    """Component by component, or through SuperLU where a component is over the dense limit (600 states)
+    or the elimination over its budget: the same solution as numpy's dense solve, with two right-hand
+    sides."""
+    from ltlplan.mdp import reachability
 
+    calls = []
+    splu = reachability.sla.splu
+    monkeypatch.setattr(reachability.sla, "splu", lambda *a, **k: calls.append(1) or splu(*a, **k))
+    monkeypatch.setattr(reachability, "_DENSE_WORK", work)
     rng = np.random.default_rng(n * 7 + blocks)
     A = _random_chain(rng, n, blocks)
     rhs = rng.random((n, 2))
     ref = np.linalg.solve(np.eye(n) - A.toarray(), rhs)
-    x = _solve_chain(A, rhs)
+    x = reachability._solve_chain(A, rhs)
     assert x.shape == (n, 2)
     assert np.allclose(x, ref, rtol=1e-10, atol=1e-12)
-    assert np.allclose(_solve_chain(A, rhs[:, 0]), ref[:, 0], rtol=1e-10, atol=1e-12)
+    assert np.allclose(reachability._solve_chain(A, rhs[:, 0]), ref[:, 0], rtol=1e-10, atol=1e-12)
+    assert bool(calls) == lu
 
 
 def test_chain_solve_kernel_statuses():

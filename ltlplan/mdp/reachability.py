@@ -353,9 +353,10 @@ class _SingularError(ArithmeticError):
     """A policy's linear system is singular in floating point (it is not, in exact arithmetic)."""
 
 
-#: Largest strongly connected component of a policy's chain solved densely (elimination costs size³ / 3 per
-#: component); a chain with a larger one goes to sparse LU.
-_DENSE_BLOCK = 64
+#: Dense elimination of a policy chain's strongly connected components: each at most this many states, and
+#: at most this many multiply-adds in all (size³ / 3 per component, about 0.05 s); else sparse LU.
+_DENSE_BLOCK = 256
+_DENSE_WORK = 5e7
 
 
 def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
@@ -365,8 +366,8 @@ def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
     have tens of states), so the system is block triangular in the order of its components and is solved
     one component at a time (:func:`ltlplan.mdp._kernels.chain_solve`), a direct solve like LU without
     its ordering and factorization of the whole matrix. scipy numbers the components sinks first; the
-    kernel checks that order at every entry and, where it does not hold or a component is large, the
-    system goes to SuperLU instead.
+    kernel checks that order at every entry and, where it does not hold or the components are too large
+    to eliminate densely (``_DENSE_BLOCK``, ``_DENSE_WORK``), the system goes to SuperLU instead.
     """
     from ltlplan.mdp import _kernels
 
@@ -374,8 +375,11 @@ def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
     A_sig = sp.csr_matrix(A_sig)
     columns = rhs.reshape(n, -1).astype(np.float64)
     n_labels, label = csgraph.connected_components(A_sig, directed=True, connection="strong")
-    x, status = _kernels.chain_solve(A_sig.indptr, A_sig.indices, A_sig.data, columns, label, n_labels,
-                                     _DENSE_BLOCK)
+    sizes = np.bincount(label).astype(np.float64)
+    status = 1
+    if sizes.max(initial=0.0) <= _DENSE_BLOCK and float(np.sum(sizes[sizes > 1] ** 3)) / 3 <= _DENSE_WORK:
+        x, status = _kernels.chain_solve(A_sig.indptr, A_sig.indices, A_sig.data, columns, label, n_labels,
+                                         _DENSE_BLOCK)
     if status == 1:
         M = (sp.identity(n, format="csr") - A_sig).tocsc()
         try:
