@@ -192,38 +192,59 @@ def progress_choice(indptr, indices, data, row_start, alive, states, rank, choic
 
 
 @nb.njit(cache=True)
-def _stays_inside(indptr, indices, r, inside):  # pragma: no cover - compiled
-    """Whether every successor of row ``r`` is in ``inside``."""
-    for e in range(indptr[r], indptr[r + 1]):  # noqa: SIM110 - numba compiles no generator into all()
-        if not inside[indices[e]]:
-            return False
-    return True
+def _open_rows(indptr, indices, row_start, owners, choices, inside, alive, count):  # pragma: no cover
+    """Mark alive every row of a state in ``owners`` that is allowed (``choices``, or every row when it is
+    empty) and has all its successors in ``inside``, counting them in ``count``."""
+    every = choices.size == 0
+    for s in range(row_start.size - 1):
+        if not owners[s]:
+            continue
+        for r in range(row_start[s], row_start[s + 1]):
+            if not (every or choices[r]):
+                continue
+            stays = True
+            for e in range(indptr[r], indptr[r + 1]):
+                if not inside[indices[e]]:
+                    stays = False
+                    break
+            if stays:
+                alive[r] = True
+                count[s] += 1
 
 
 @nb.njit(cache=True)
-def _drop_row(r, alive, count, row_state, member, stack, depth):  # pragma: no cover - compiled
-    """Kill row ``r`` if it is alive; its state, once left with no alive row, leaves ``member`` and is
-    pushed on ``stack``. Returns the new stack depth."""
-    if alive[r]:
-        alive[r] = False
-        s = row_state[r]
-        count[s] -= 1
-        if count[s] == 0 and member[s]:
-            member[s] = False
-            stack[depth] = s
-            depth += 1
-    return depth
-
-
-@nb.njit(cache=True)
-def _drain(stack, depth, rev_ptr, rev_row, row_state, alive, count, member):  # pragma: no cover - compiled
-    """Pop the states off ``stack[:depth]``, killing every alive row into them (:func:`_drop_row`), until
-    no state is left: the cascade of a removal through the reverse graph."""
-    while depth > 0:
-        depth -= 1
-        t = stack[depth]
-        for k in range(rev_ptr[t], rev_ptr[t + 1]):
-            depth = _drop_row(rev_row[k], alive, count, row_state, member, stack, depth)
+def _drain(rows, n_rows, stack, depth, rev_ptr, rev_row, row_state, alive, count, member):  # pragma: no cover
+    """Kill the alive rows among ``rows[:n_rows]``, then, for each state popped off ``stack[:depth]``,
+    every alive row into it: the cascade of a removal through the reverse graph. A state whose count of
+    alive rows drops to 0 leaves ``member`` and is pushed, so each row dies once and each state is pushed
+    once. One loop, with the kill written once in it: a compiled helper called per entry instead made the
+    MEC rounds six times slower (the calls were not inlined)."""
+    i = 0
+    k = 0
+    end = 0
+    while True:
+        if i < n_rows:
+            r = rows[i]
+            i += 1
+        elif k < end:
+            r = rev_row[k]
+            k += 1
+        elif depth > 0:
+            depth -= 1
+            t = stack[depth]
+            k = rev_ptr[t]
+            end = rev_ptr[t + 1]
+            continue
+        else:
+            return
+        if alive[r]:
+            alive[r] = False
+            s = row_state[r]
+            count[s] -= 1
+            if count[s] == 0 and member[s]:
+                member[s] = False
+                stack[depth] = s
+                depth += 1
 
 
 @nb.njit(cache=True)
@@ -236,12 +257,7 @@ def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_st
     X = ~no
     alive = np.zeros(n_rows, dtype=np.bool_)
     open_rows = np.zeros(n, dtype=np.int64)
-    for s in range(n):
-        if X[s] and not target[s]:
-            for r in range(row_start[s], row_start[s + 1]):
-                if _stays_inside(indptr, indices, r, X):
-                    alive[r] = True
-                    open_rows[s] += 1
+    _open_rows(indptr, indices, row_start, X & ~target, alive[:0], X, alive, open_rows)
     stack = np.empty(n, dtype=np.int64)
     depth = 0
     for s in range(n):
@@ -257,7 +273,7 @@ def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_st
     while True:
         outer += 1
         # Only non-target states of X own alive rows, so a state the cascade removes is one of them.
-        _drain(stack, depth, rev_ptr, rev_row, row_state, alive, open_rows, X)
+        _drain(stack[:0], 0, stack, depth, rev_ptr, rev_row, row_state, alive, open_rows, X)
         depth = 0
         # The inner least fixpoint: one search over the alive choices, ranked for the policy below.
         rank[:] = -1
@@ -292,9 +308,7 @@ def _kill(rows, n_rows, alive, count, row_state, rev_ptr, rev_row, stack, states
                 depth += 1
     # A state's count reaches 0 once, so every state may be pushed (at most once).
     member = np.ones(count.size, dtype=np.bool_)
-    for i in range(n_rows):
-        depth = _drop_row(rows[i], alive, count, row_state, member, stack, depth)
-    _drain(stack, depth, rev_ptr, rev_row, row_state, alive, count, member)
+    _drain(rows, n_rows, stack, depth, rev_ptr, rev_row, row_state, alive, count, member)
 
 
 @nb.njit(cache=True)
@@ -307,13 +321,7 @@ def mec_start(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, sta
     n_rows = indptr.size - 1
     alive = np.zeros(n_rows, dtype=np.bool_)
     count = np.zeros(n, dtype=np.int64)
-    for s in range(n):
-        if not states[s]:
-            continue
-        for r in range(row_start[s], row_start[s + 1]):
-            if choices[r] and _stays_inside(indptr, indices, r, states):
-                alive[r] = True
-                count[s] += 1
+    _open_rows(indptr, indices, row_start, states, choices, states, alive, count)
     rows = np.empty(0, dtype=np.int64)
     stack = np.empty(n, dtype=np.int64)
     _kill(rows, 0, alive, count, row_state, rev_ptr, rev_row, stack, states)
