@@ -1,8 +1,8 @@
 """Compiled loops of the MDP solvers: reverse graph, Prob0, Prob1E and its policy, MEC rounds, products,
 and the numerical loops of the solve (sub-MDP, Bellman products, policy chains by components).
 
-The module is about 690 lines because it holds every compiled loop of the three modules it serves, so that
-one lazy import brings them all; splitting it by caller would load numba's dispatcher for each part anyway.
+The module is about 690 lines because it holds every compiled loop of the three modules it serves: one lazy
+import brings them all, and the loops of different callers share the cascade and the layered search.
 
 These are the graph loops of :mod:`ltlplan.mdp.reachability` (Q^no, Q^yes and the almost-sure policy),
 :mod:`ltlplan.mdp.end_components` (the rounds of the MEC fixpoint, the attractor inside accepting end
