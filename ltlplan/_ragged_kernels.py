@@ -8,19 +8,20 @@ directions, edge e's reverse counts as listed at e).
 
 Why compiled: sorting the 8.5 million edges of a roadmap at a million samples by one int64 key took 0.6 s
 in numpy (the sort, then splitting the keys); the counting sort is linear and takes a fraction of that.
-Loaded with numba on first use; ``cache=True`` keeps the machine code between runs.
+Run as Python on small inputs, compiled by numba on large ones (:mod:`ltlplan._jit`).
 """
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+
+from ltlplan._jit import kernel
 
 # Rows longer than this are sorted with a merge sort (insertion sort is quadratic).
 _SHORT_ROW = 32
 
 
-@nb.njit(cache=True)
+@kernel
 def sorted_rows(n, tails, heads, values, both_directions, index_sample):  # pragma: no cover - compiled
     """(ptr, heads, values) of the edges ``tails[e] → heads[e]`` (and back when ``both_directions``)
     as rows by tail, heads increasing within a row; ``index_sample`` is a zero-size array of the output

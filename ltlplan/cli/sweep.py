@@ -31,7 +31,7 @@ from ltlplan.cli.common import (
     positive_int,
     seed,
 )
-from ltlplan.experiments.sweep import DEFAULT_GRID  # this module loads neither OMPL nor Spot
+from ltlplan.experiments import DEFAULT_GRID  # the package alone: the parser of every command builds this
 from ltlplan.roadmap.sampling import COMPARED, SAMPLERS
 
 OUTPUT_FILES = ("runs.csv", "summary.csv", "summary.json", "m90.md", "samples_vs_success.png")

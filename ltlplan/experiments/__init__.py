@@ -13,6 +13,9 @@ neither OMPL nor Spot.
 
 from ltlplan._lazy import lazy_exports
 
+DEFAULT_GRID = (25, 50, 100, 200, 400, 800, 1600, 3200, 6400)
+"""The default grid of sample counts m (log-spaced)."""
+
 __getattr__, __dir__ = lazy_exports(__name__, {
     "BenchmarkScenario": "ltlplan.experiments.suite",
     "SCENARIOS": "ltlplan.experiments.suite",

@@ -49,13 +49,11 @@ from pathlib import Path
 from typing import Any
 
 from ltlplan.errors import InputError
+from ltlplan.experiments import DEFAULT_GRID  # defined in the package, which the command's parser reads
 from ltlplan.experiments.suite import DATA, SCENARIOS, benchmark_scenario
 from ltlplan.roadmap.sampling import COMPARED, check_sampler
 from ltlplan.sizing import check_memory
 from ltlplan.stats import wilson_interval
-
-DEFAULT_GRID = (25, 50, 100, 200, 400, 800, 1600, 3200, 6400)
-"""The default grid of sample counts m (log-spaced)."""
 
 RUN_COLUMNS = ("scenario", "sampler", "m", "seed", "found", "cost", "optimal", "verified", "seconds",
                "roadmap_seconds", "vertices", "edges", "product_states")

@@ -6,9 +6,9 @@ These are the loops of :mod:`ltlplan.mdp.qualitative` (Q^no, Q^yes, the almost-s
 of :mod:`ltlplan.mdp.end_components` (the MEC rounds, the attractor), the stage before any number is solved
 for. The module is a little longer than 500 lines because these loops share the cascade that kills choices
 and the layered backward search, and keeping them together keeps one compiled copy of each.
-They are compiled with numba and imported lazily, inside the functions that call them, so ``import
-ltlplan`` stays light, and ``cache=True`` keeps the machine code between runs (the first run after an
-install compiles, a few seconds; later processes load it, about 0.4 s with numba's import). Each is one
+They are imported lazily, inside the functions that call them, run as Python on small grids and
+compiled by numba on large ones (:mod:`ltlplan._jit`; the first large run after an install compiles, a
+few seconds; later processes load the machine code, about 0.4 s with numba's import). Each is one
 pass, or a worklist, over the CSR entries; the only arrays per entry are the reverse graph's row numbers
 and a likely-outcome flag (5 bytes per transition), where the numpy/scipy formulation needed several 8-byte
 arrays per transition and a fresh search graph per round. The strongly connected components stay with scipy
@@ -44,11 +44,12 @@ Why the results are right (the same fixpoints as [PPFM §5.2], in the textbook f
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ltlplan._jit import kernel
 
-@nb.njit(cache=True)
+
+@kernel
 def row_states(row_start, out):  # pragma: no cover - compiled
     """Fill ``out`` (R,) with the state owning each row."""
     for s in range(row_start.size - 1):
@@ -56,7 +57,7 @@ def row_states(row_start, out):  # pragma: no cover - compiled
             out[r] = s
 
 
-@nb.njit(cache=True)
+@kernel
 def reverse_rows(indptr, indices, data, n_states, rev_row, rev_likely):  # pragma: no cover - compiled
     """The reverse graph: ``rev_row[rev_ptr[t]:rev_ptr[t+1]]`` are the rows with an entry into state t
     (ascending), ``rev_likely`` whether that entry's probability is at least 1/2; fills both (nnz,) and
@@ -76,7 +77,7 @@ def reverse_rows(indptr, indices, data, n_states, rev_row, rev_likely):  # pragm
     return rev_ptr
 
 
-@nb.njit(cache=True)
+@kernel
 def _enqueue(mask, queue):  # pragma: no cover - compiled
     """Write the states where ``mask`` holds to the front of ``queue``, ascending; returns how many."""
     tail = 0
@@ -87,7 +88,7 @@ def _enqueue(mask, queue):  # pragma: no cover - compiled
     return tail
 
 
-@nb.njit(cache=True)
+@kernel
 def prob0(rev_ptr, rev_row, row_state, target, avoid):  # pragma: no cover - compiled
     """Q^no: the states a backward search from ``target`` never reaches, never passing ``avoid``."""
     n = target.size
@@ -107,7 +108,7 @@ def prob0(rev_ptr, rev_row, row_state, target, avoid):  # pragma: no cover - com
     return ~reached
 
 
-@nb.njit(cache=True)
+@kernel
 def _backward_layers(rev_ptr, rev_row, rev_likely, row_state, alive, inside, rank, queue, head, tail, near,
                      likely_only):  # pragma: no cover - compiled
     """Backward breadth-first search from ``queue[head:tail]`` over the ``alive`` rows into unranked
@@ -135,7 +136,7 @@ def _backward_layers(rev_ptr, rev_row, rev_likely, row_state, alive, inside, ran
     return tail, top
 
 
-@nb.njit(cache=True)
+@kernel
 def ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, inside, seeds, rank, queue,
                    near):  # pragma: no cover - compiled
     """Backward search from ``seeds`` (rank 0) over alive rows within ``inside``, ranking by two layers of
@@ -164,7 +165,7 @@ def ranked_search(rev_ptr, rev_row, rev_likely, row_state, alive, inside, seeds,
     return tail
 
 
-@nb.njit(cache=True)
+@kernel
 def progress_choice(indptr, indices, data, row_start, alive, states, rank, choice):  # pragma: no cover
     """For each of ``states``: the alive row with the largest probability of moving to a strictly lower
     rank (the first on ties), written to ``choice`` where that probability is positive."""
@@ -184,7 +185,7 @@ def progress_choice(indptr, indices, data, row_start, alive, states, rank, choic
                 choice[s] = r
 
 
-@nb.njit(cache=True)
+@kernel
 def _open_rows(indptr, indices, row_start, owners, choices, inside, alive, count):  # pragma: no cover
     """Mark alive every row of a state in ``owners`` that is allowed (``choices``, or every row when it is
     empty) and has all its successors in ``inside``, counting them in ``count``."""
@@ -205,7 +206,7 @@ def _open_rows(indptr, indices, row_start, owners, choices, inside, alive, count
                 count[s] += 1
 
 
-@nb.njit(cache=True)
+@kernel
 def _drain(rows, n_rows, stack, depth, rev_ptr, rev_row, row_state, alive, count, member):  # pragma: no cover
     """Kill the alive rows among ``rows[:n_rows]``, then, for each state popped off ``stack[:depth]``,
     every alive row into it: the cascade of a removal through the reverse graph. A state whose count of
@@ -240,7 +241,7 @@ def _drain(rows, n_rows, stack, depth, rev_ptr, rev_row, row_state, alive, count
                 depth += 1
 
 
-@nb.njit(cache=True)
+@kernel
 def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_state, target,
           no):  # pragma: no cover - compiled
     """Prob1E (module docstring). Returns (Q^yes (S,) bool, chosen global row per state (-1: none),
@@ -288,7 +289,7 @@ def prob1(indptr, indices, data, row_start, rev_ptr, rev_row, rev_likely, row_st
     return X, choice, outer
 
 
-@nb.njit(cache=True)
+@kernel
 def _kill(rows, n_rows, alive, count, row_state, rev_ptr, rev_row, stack, states):  # pragma: no cover
     """Drop the choices ``rows[:n_rows]`` and, transitively, every alive choice into a state left without
     an alive choice (such a state is in no end component). With no rows given, start from the ``states``
@@ -304,7 +305,7 @@ def _kill(rows, n_rows, alive, count, row_state, rev_ptr, rev_row, stack, states
     _drain(rows, n_rows, stack, depth, rev_ptr, rev_row, row_state, alive, count, member)
 
 
-@nb.njit(cache=True)
+@kernel
 def mec_start(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, states,
               choices):  # pragma: no cover - compiled
     """The choices an end component of the sub-MDP on ``states`` may use at first: allowed, of a state
@@ -321,7 +322,7 @@ def mec_start(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, sta
     return alive, count
 
 
-@nb.njit(cache=True)
+@kernel
 def mec_graph(indptr, indices, row_start, alive, count, g_indptr, g_indices):  # pragma: no cover
     """The state graph of the alive choices (``s -> t`` once per pair), into ``g_indptr`` (N + 1,) and
     ``g_indices`` (at least the alive entries); returns the number of edges."""
@@ -343,7 +344,7 @@ def mec_graph(indptr, indices, row_start, alive, count, g_indptr, g_indices):  #
     return m
 
 
-@nb.njit(cache=True)
+@kernel
 def mec_round(indptr, indices, row_start, rev_ptr, rev_row, row_state, alive, count, scc, n_scc, required,
               use_required, component, stays, found):  # pragma: no cover - compiled
     """One round of the MEC fixpoint given the SCCs ``scc`` of :func:`mec_graph`'s graph: drop the
@@ -402,7 +403,7 @@ def mec_round(indptr, indices, row_start, rev_ptr, rev_row, row_state, alive, co
     return found, left
 
 
-@nb.njit(cache=True)
+@kernel
 def attractor_choice(indptr, indices, data, row_start, rev_ptr, rev_row, row_state, stays, goals,
                      accepted):  # pragma: no cover - compiled
     """Layers of a backward search from ``goals`` over the ``stays`` rows, and for each ``accepted`` state
@@ -438,7 +439,7 @@ def attractor_choice(indptr, indices, data, row_start, rev_ptr, rev_row, row_sta
     return dist, choice
 
 
-@nb.njit(cache=True)
+@kernel
 def check_rows(indptr, data):  # pragma: no cover - compiled
     """One pass over a CSR matrix's rows without temporaries: (whether an entry is negative or not
     finite, whether one is 0, the first row without entries or -1, the row whose sum is farthest from 1
@@ -468,7 +469,7 @@ def check_rows(indptr, data):  # pragma: no cover - compiled
     return bad, zero, empty, worst, worst_sum
 
 
-@nb.njit(cache=True)
+@kernel
 def sub_rows(indptr, indices, data, row_start, states, local, yes, index_dtype):  # pragma: no cover
     """The rows of ``states`` (ascending global numbers; ``local`` (S,) their local numbers, -1 elsewhere)
     as a local MDP in one pass: (global row per local row, group starts, local state per row, the CSR

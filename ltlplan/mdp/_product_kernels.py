@@ -2,7 +2,8 @@
 
 :func:`product_search` finds the reachable (cell, memory) pairs and :func:`product_transitions` fills the
 product's CSR arrays; :mod:`ltlplan.mdp.product` calls them (and argues the construction) and imports this
-module lazily, inside the function that builds the product, so that ``import ltlplan`` does not load numba.
+module lazily, inside the function that builds the product; small products run the loops as Python, large
+ones compiled (:mod:`ltlplan._jit`).
 Both are right by construction: the automaton is deterministic, so the product successor of (cell,
 memory) through an MDP entry into cell t is the single pair (t, δ(memory, label(t))), and a breadth-first
 search over those pairs from the start pairs visits exactly the reachable ones; the rows are the MDP's rows
@@ -11,11 +12,12 @@ with every successor renumbered, so the probabilities are copied, never recomput
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ltlplan._jit import kernel
 
-@nb.njit(cache=True)
+
+@kernel
 def product_search(indptr, indices, num_actions, label_index, successors, start_memory,
                    num_memory):  # pragma: no cover - compiled
     """The (cell, memory) pairs reachable from every cell's start pair, as an (S·Q,) bool mask indexed
@@ -48,7 +50,7 @@ def product_search(indptr, indices, num_actions, label_index, successors, start_
     return seen
 
 
-@nb.njit(cache=True)
+@kernel
 def product_transitions(indptr, indices, data, num_actions, label_index, successors, cell, memory,
                         flat_index, num_memory, out_indptr, out_indices, out_data):  # pragma: no cover
     """Fill the product's CSR arrays: row ``i·A + a`` of product state ``i = (cell, memory)`` is row

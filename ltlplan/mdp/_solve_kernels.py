@@ -2,8 +2,8 @@
 state, and a policy's chain solved one strongly connected component at a time.
 
 :mod:`ltlplan.mdp.reachability` (policy iteration and the certificates) calls these, importing this module
-lazily inside its functions so that ``import ltlplan`` does not load numba; ``cache=True`` keeps the machine
-code between runs. The graph loops that come before them, up to the sub-MDP of the maybe-states, are in
+lazily inside its functions; they run as Python on small inputs and compiled by numba on large ones
+(:mod:`ltlplan._jit`). The graph loops that come before them, up to the sub-MDP of the maybe-states, are in
 :mod:`ltlplan.mdp._graph_kernels`.
 
 Why the results are right:
@@ -22,11 +22,12 @@ Why the results are right:
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ltlplan._jit import kernel
 
-@nb.njit(cache=True)
+
+@kernel
 def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # pragma: no cover - compiled
     """Solve ``(I - A) x = rhs`` (``rhs`` (n, k)) one strongly connected component of A at a time.
 
@@ -128,7 +129,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
     return x, 0
 
 
-@nb.njit(cache=True)
+@kernel
 def group_best(indptr, indices, data, b, group, x, sigma):  # pragma: no cover - compiled
     """For every row group c of the matrix (rows ``group[c] .. group[c+1] - 1``): the largest
     ``Q_r = (A x)_r + b_r``, the first row attaining it, and ``Q`` at row ``sigma[c]`` (when ``sigma`` has

@@ -181,8 +181,10 @@ def product_arrays(
 
     cells = np.arange(num_cells)
     start_memory = successors[label_index, initial_memory]
-    seen = _product_kernels.product_search(transitions.indptr, transitions.indices, num_actions, label_index,
-                                           successors, start_memory, num_memory)
+    # Its steps: each MDP entry once per automaton state of its source cell (a bound: :mod:`ltlplan._jit`).
+    work = float(transitions.nnz + num_cells) * num_memory
+    seen = _product_kernels.product_search.run(work, transitions.indptr, transitions.indices, num_actions,
+                                               label_index, successors, start_memory, num_memory)
 
     ids = np.flatnonzero(seen)
     cell, memory = np.divmod(ids, num_memory)

@@ -169,8 +169,9 @@ def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
     sizes = np.bincount(label).astype(np.float64)
     status = 1
     if sizes.max(initial=0.0) <= _DENSE_BLOCK and float(np.sum(sizes[sizes > 1] ** 3)) / 3 <= _DENSE_WORK:
-        x, status = _solve_kernels.chain_solve(A_sig.indptr, A_sig.indices, A_sig.data, columns, label,
-                                               n_labels, _DENSE_BLOCK)
+        work = float(A_sig.nnz + columns.size) + float(np.sum(sizes[sizes > 1] ** 3)) / 3
+        x, status = _solve_kernels.chain_solve.run(work, A_sig.indptr, A_sig.indices, A_sig.data, columns,
+                                                   label, n_labels, _DENSE_BLOCK)
     if status == 1:
         M = (sp.identity(n, format="csr") - A_sig).tocsc()
         try:

@@ -11,16 +11,17 @@ neighbouring cells is looked at exactly once, and needs no deduplication.
 Why compiled: a k-d tree (``scipy.spatial.cKDTree.query_pairs``) took 1.3 s of the roadmap's 8 s at a
 million samples in 2-D (8.5 million pairs); the grid takes a fraction of that, since every point looks at
 a fixed stencil of cells holding about 3^n times its expected number of neighbours.
-Loaded with numba on first use; ``cache=True`` keeps the machine code between runs.
+Run as Python on small inputs, compiled by numba on large ones (:mod:`ltlplan._jit`).
 """
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ltlplan._jit import kernel
 
-@nb.njit(cache=True)
+
+@kernel
 def pairs_within(points, lo, side, dims, half, start, r2, capacity):  # pragma: no cover - compiled
     """The pairs (i, j), i < j, j ≥ ``start``, with |p_i − p_j|² ≤ ``r2``: two arrays, in no set order.
 

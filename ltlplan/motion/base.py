@@ -267,8 +267,10 @@ def euclidean_pairs(points: np.ndarray, start: int, radius: float) -> tuple[np.n
     new = n - start
     share = min(1.0, ball / volume) if volume > 0 else 1.0
     guess = 1.1 * new * (start + new / 2) * share
-    i, j = _kernels.pairs_within(points, lo, side, dims, half, int(start), reach * reach,
-                                 int(min(guess, 2**40)) + 1024)
+    # The loop's steps: one per point and cell, and the candidates, a few times the expected pairs.
+    work = float(n) + float(np.prod(dims)) + 3.0 * (3 ** dim / 2 ** dim) * guess
+    i, j = _kernels.pairs_within.run(work, points, lo, side, dims, half, int(start), reach * reach,
+                                     int(min(guess, 2**40)) + 1024)
     return i, j
 
 

@@ -28,31 +28,30 @@ data-dependent order). When a state first enters the heap, the kernel asks the p
 row (``llvm.prefetch``, a hint that never faults); it is scanned much later, by which time the row is in
 cache. With the hint one search takes about half of scipy's time on that graph (0.51 s against 0.97 s),
 without it about three quarters (0.72 s). The hint is emitted through a small numba intrinsic; if the
-installed llvmlite cannot compile it, the module falls back to the same kernel without it.
+installed llvmlite cannot compile it, the module falls back to the same kernel without it. (A search of
+a small graph runs as Python, :mod:`ltlplan._jit`, where the hint is a no-op.)
 
 Why compiled: the same product construction in numpy (one masked pass per automaton state and per move)
 took 5.2 of the 21 seconds of a plan at a million samples, mostly in temporaries of one 8-byte entry per
-T edge; these loops take about a second. numba is imported lazily, when the first product is built
-(``import ltlplan`` stays light), and ``cache=True`` keeps the machine code between runs, as for
-the MDP loops (:mod:`ltlplan.mdp._graph_kernels`).
+T edge; these loops take about a second. numba is imported only when a product too large for
+plain Python is built (:mod:`ltlplan._jit`), and numba's cache keeps the machine code between runs, as
+for the MDP loops (:mod:`ltlplan.mdp._graph_kernels`).
 """
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
-import llvmlite.binding as llvm
-import numba as nb
 import numpy as np
-from llvmlite import ir
-from numba.core import cgutils
-from numba.extending import intrinsic
+
+from ltlplan._jit import kernel, substitute
 
 NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker, which the search's path walks also read
 _HEAP_ARITY = 4  # a 4-ary heap beat 2-, 8- and 16-ary ones and lazy deletion on the product at 10⁶
 
 
-@nb.njit(cache=True)
+@kernel
 def reachable_states(t_ptr, t_head, label, moves, succ_count, initial, n_automaton):  # pragma: no cover
     """Mark the product states (x * Q + q) reachable from ``initial``: the (N * Q,) bool mask, and the
     length of each reached state's product row (its edges), 0 elsewhere.
@@ -92,7 +91,7 @@ def reachable_states(t_ptr, t_head, label, moves, succ_count, initial, n_automat
     return reached, row_length
 
 
-@nb.njit(cache=True)
+@kernel
 def product_rows(t_ptr, t_head, t_weight, label, moves, succ_count, states, local, n_automaton,
                  indptr, indices, data):  # pragma: no cover - compiled
     """Write the CSR rows of the reached product into ``indices`` and ``data``.
@@ -116,7 +115,7 @@ def product_rows(t_ptr, t_head, t_weight, label, moves, succ_count, states, loca
                 at += 1
 
 
-@nb.njit(cache=True)
+@kernel
 def cheapest_edges_inside(indptr, indices, data, component, slot):  # pragma: no cover - compiled
     """Per marked state (``slot[v]`` ≥ 0 its position), the cheapest edge out of it and into it among the
     edges that stay inside its component (``component[v]``): two arrays over the positions, inf where
@@ -143,33 +142,45 @@ def cheapest_edges_inside(indptr, indices, data, component, slot):  # pragma: no
 
 # -- shortest paths ------------------------------------------------------------------------------------
 
-# The prefetch intrinsic's name carries its pointer type: typed pointers up to LLVM 16, opaque after.
-_PREFETCH_NAME = "llvm.prefetch.p0" if llvm.llvm_version_info[0] >= 17 else "llvm.prefetch.p0i8"
+def _build_prefetch() -> Any:  # pragma: no cover - compiled
+    """The numba intrinsic ``_prefetch(arr, idx)``: hint the processor to load the cache line of
+    ``arr[idx]`` (a read; keep it in every cache level)."""
+    import llvmlite.binding as llvm
+    import numba as nb
+    from llvmlite import ir
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    # The intrinsic's name carries its pointer type: typed pointers up to LLVM 16, opaque after.
+    name = "llvm.prefetch.p0" if llvm.llvm_version_info[0] >= 17 else "llvm.prefetch.p0i8"
+
+    def typer(typingctx, arr, idx):
+        if not isinstance(arr, nb.types.Array) or not isinstance(idx, nb.types.Integer):
+            return None
+
+        def codegen(context, builder, signature, args):
+            aryty = signature.args[0]
+            ary = context.make_array(aryty)(context, builder, args[0])
+            ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+            i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+            signature_ir = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+            fn = cgutils.get_or_insert_function(builder.module, signature_ir, name)
+            builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
+            return context.get_dummy_value()
+
+        return nb.types.void(arr, idx), codegen
+
+    return intrinsic(typer)
 
 
-def _prefetch_typer(typingctx, arr, idx):  # pragma: no cover - compiled
-    """``_prefetch(arr, idx)``: hint the processor to load the cache line of ``arr[idx]`` (a read; keep it
-    in every cache level)."""
-    if not isinstance(arr, nb.types.Array) or not isinstance(idx, nb.types.Integer):
-        return None
-
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
-        i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
-        signature_ir = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, signature_ir, _PREFETCH_NAME)
-        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
-        return context.get_dummy_value()
-
-    return nb.types.void(arr, idx), codegen
+def _no_prefetch(arr, idx) -> None:
+    """The Python variant of the hint: nothing to do (it never changes a result)."""
 
 
-_prefetch: Any = intrinsic(_prefetch_typer)  # called as _prefetch(arr, idx) in compiled code
+_prefetch: Any = substitute(_no_prefetch, _build_prefetch)  # _prefetch(arr, idx) in the kernels
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline=True)
 def _sift_up(keys, nodes, slot, i, key, node):  # pragma: no cover - compiled
     """Put (key, node) in the hole at heap position i and move it towards the root."""
     while i > 0:
@@ -185,7 +196,7 @@ def _sift_up(keys, nodes, slot, i, key, node):  # pragma: no cover - compiled
     slot[node] = i
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline=True)
 def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compiled
     """Put (key, node) in the hole at the root and move it down."""
     i = 0
@@ -208,7 +219,7 @@ def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compil
     slot[node] = i
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline=True)
 def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch):  # pragma: no cover - compiled
     n = indptr.size - 1
     dist = np.full(n, np.inf)
@@ -257,30 +268,28 @@ def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch): 
     return dist, pred
 
 
-@nb.njit(cache=True)
+@kernel
 def _search_prefetching(indptr, indices, data, sources, start, limit, want_pred):  # pragma: no cover
     return _search(indptr, indices, data, sources, start, limit, want_pred, True)
 
 
-@nb.njit(cache=True)
+@kernel
 def _search_plain(indptr, indices, data, sources, start, limit, want_pred):  # pragma: no cover - compiled
     return _search(indptr, indices, data, sources, start, limit, want_pred, False)
 
 
-def _pick_search():
-    """The prefetching kernel if this llvmlite compiles and runs it, else the plain one."""
+@functools.cache
+def _pick_search() -> Any:
+    """The compiled prefetching kernel if this llvmlite compiles and runs it, else the plain one."""
     # The types of the search's own calls (int32 CSR, int64 sources), so the probe loads that machine code.
     probe = (np.array([0, 1, 1], dtype=np.int32), np.array([1], dtype=np.int32), np.array([1.0]),
              np.array([0]), np.zeros(1), np.inf, True)
     try:
-        if _search_prefetching(*probe)[0].tolist() == [0.0, 1.0]:
-            return _search_prefetching
+        if _search_prefetching.compiled(*probe)[0].tolist() == [0.0, 1.0]:
+            return _search_prefetching.compiled
     except Exception:  # noqa: BLE001 - any compile failure of the hint means: go without it
         pass
-    return _search_plain
-
-
-_SEARCH = _pick_search()
+    return _search_plain.compiled
 
 
 def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sources: np.ndarray,
@@ -292,4 +301,7 @@ def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, so
     on a shortest path, :data:`NO_PREDECESSOR` at the states where one starts and at unreached states (an
     empty array unless ``want_pred``).
     """
-    return _SEARCH(indptr, indices, data, sources, start, limit, want_pred)
+    args = (indptr, indices, data, sources, start, limit, want_pred)
+    if _search_plain.small(args):  # plain Python, without the hint
+        return _search_plain.python(*args)
+    return _pick_search()(*args)

@@ -32,7 +32,6 @@ from ltlplan.planning.plan import Plan
 from ltlplan.planning.product import ProductGraph, build_product
 from ltlplan.planning.search import Lasso, cheapest_lasso, cheapest_path
 from ltlplan.roadmap.prm import Sampler, build_roadmap, check_radius, resolve_radius
-from ltlplan.roadmap.reachable import ReachableSampler, reachable_cells
 from ltlplan.roadmap.sampling import check_sampler
 from ltlplan.roadmap.transys import TransitionSystem
 from ltlplan.world.inputs import flag_parameter, integer_parameter, real_parameter
@@ -42,6 +41,7 @@ from ltlplan.world.travel import travel_cost
 
 if TYPE_CHECKING:
     from ltlplan.planning.team.plan import TeamPlan
+    from ltlplan.roadmap.reachable import ReachableSampler
 
 
 def check_search_budget(search_budget: float | None) -> float | None:
@@ -278,6 +278,8 @@ def reachable_sampler_for(region_map: RegionMap, formula: str, *, finite: bool =
         raise InputError(f"'reachable' samples only the free space connected to x0, which is sound only for "
                          f"a formula that implies G !{label}; {formula!r} lets a plan touch {label!r} "
                          "(use sampler uniform)", source="sampler")
+    from ltlplan.roadmap.reachable import ReachableSampler, reachable_cells  # scipy.ndimage: only here
+
     return ReachableSampler(reachable_cells(region_map))
 
 

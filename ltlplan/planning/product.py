@@ -24,8 +24,9 @@ costs, a label per vertex, an automaton transition table); :func:`build_product`
 :class:`~ltlplan.roadmap.transys.TransitionSystem` to it. Other abstractions that need T × B (a lattice of
 cells, a guided sampler's coarse graph) call :func:`product_arrays` rather than building their own.
 
-This module imports numpy; the product's construction loops are compiled (:mod:`ltlplan.planning._kernels`,
-numba, loaded on first use). The search over the product is :mod:`ltlplan.planning.search`.
+This module imports numpy; the product's construction loops are in :mod:`ltlplan.planning._kernels` (compiled
+by numba for large products, plain Python for small ones: :mod:`ltlplan._jit`). The search over the
+product is :mod:`ltlplan.planning.search`.
 """
 
 from __future__ import annotations
@@ -278,8 +279,7 @@ def product_arrays(
     first, second = (edges[:, 0].copy(), edges[:, 1].copy()) if vertex_rank is None else \
         (vertex_rank[edges[:, 0]], vertex_rank[edges[:, 1]])
     del edges
-    # Compiled loops (numba, loaded here on first use): see :mod:`ltlplan.planning._kernels`, which also
-    # says why the rows come out sorted.
+    # The loops of :mod:`ltlplan.planning._kernels`, which also says why the rows come out sorted.
     from ltlplan.planning import _kernels
 
     # T's directed adjacency in CSR order, heads ascending.
@@ -307,8 +307,11 @@ def product_arrays(
         initial_global = np.zeros(0, dtype=np.int64)
 
     # The reachable part, found and written without building the rest.
-    reached, row_length = _kernels.reachable_states(t_ptr, t_head, label_index, moves, succ_count,
-                                                    initial_global, Q)
+    # Both passes look at each (T edge, automaton move) pair of a reached state at most once: a bound on
+    # their steps, which decides whether they run as Python or compiled (:mod:`ltlplan._jit`).
+    work = float(t_head.size) * moves.shape[1] * moves.shape[2] + float(N) * Q
+    reached, row_length = _kernels.reachable_states.run(work, t_ptr, t_head, label_index, moves, succ_count,
+                                                        initial_global, Q)
     states = np.flatnonzero(reached).astype(np.int64)
     del reached
     indptr = np.zeros(len(states) + 1, dtype=np.int64)
@@ -322,8 +325,8 @@ def product_arrays(
     local[states] = np.arange(len(states), dtype=index_type)
     indices = np.empty(nnz, dtype=index_type)
     data = np.empty(nnz)
-    _kernels.product_rows(t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q, indptr,
-                          indices, data)
+    _kernels.product_rows.run(work, t_ptr, t_head, t_weight, label_index, moves, succ_count, states, local, Q,
+                              indptr, indices, data)
     graph = sp.csr_matrix((data, indices, indptr.astype(index_type)), shape=(len(states), len(states)))
     del t_ptr, t_head, t_weight, indices, data
     initial = local[initial_global].astype(np.int64)

@@ -41,7 +41,7 @@ Finite missions ([spec §12]). With ``--finite`` the plan is a path that stops, 
 :func:`cheapest_path` is one Dijkstra search in the product with a finite-word automaton, from the initial
 states to the nearest accepting state; its docstring gives the certificate.
 
-Dijkstra's algorithm is compiled (:mod:`ltlplan.planning._kernels`, numba, loaded on first use); the
+Dijkstra's algorithm is a compiled loop (:mod:`ltlplan.planning._kernels`; plain Python on small graphs); the
 rest is numpy and scipy (strongly connected components, the transpose).
 """
 

@@ -13,17 +13,19 @@ allocates only its outputs.
 
 Why compiled: the numpy expansion builds a temporary of several 8-byte entries per candidate joint step
 and robot (the decoding, the heads, the label combination, the separation's four end points); on 2 robots
-× 300 samples (15 million product edges) it took about 8 s of a 10 s plan. numba is imported when the
-first team product of point robots is built, and ``cache=True`` keeps the machine code between runs.
+× 300 samples (15 million product edges) it took about 8 s of a 10 s plan. It always runs compiled (a
+layer's joint steps are many times its arrays' size), so numba is imported when the first team product
+of point robots is built; numba's cache keeps the machine code between runs.
 """
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ltlplan._jit import kernel
 
-@nb.njit(cache=True, inline="always")
+
+@kernel(inline=True)
 def _pair_min_sq(pos_i, vi, hi, pos_j, vj, hj):  # pragma: no cover - compiled
     """min over s of |(a + s(b − a)) − (c + s(d − c))|² for a, b = robot i's step, c, d = robot j's."""
     dim = pos_i.shape[1]
@@ -52,7 +54,7 @@ def _pair_min_sq(pos_i, vi, hi, pos_j, vj, hj):  # pragma: no cover - compiled
     return min(near, min(start, end))
 
 
-@nb.njit(cache=True)
+@kernel
 def expand_points(glob, n_automaton, radix, sizes, ptr_off, ptrs, edge_off, heads, weights, label_off,
                   labels, strides, moves, succ, positions, pos_off, pairs, sep_sq, count_only, counts,
                   out_src, out_dst, out_sum, out_max):  # pragma: no cover - compiled

@@ -377,12 +377,13 @@ class _CompiledExpansion:
     def __init__(self, graphs: Sequence[RobotGraph], radix: np.ndarray, strides: np.ndarray,
                  moves: np.ndarray, succ: np.ndarray, Q: int, pairs: list[tuple[int, int]], sep_sq: float,
                  with_max: bool) -> None:
-        from ltlplan.planning.team._kernels import expand_points  # numba loads with the first team product
+        from ltlplan.planning.team._kernels import expand_points
 
         def offsets(lengths: list[int]) -> np.ndarray:
             return np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
 
-        self._kernel = expand_points
+        # Always compiled: a layer's joint steps are many times its states (the product of the degrees).
+        self._kernel = expand_points.compiled
         self._args = (
             int(Q), np.asarray(radix, dtype=np.int64),
             np.array([g.num_vertices for g in graphs], dtype=np.int64),
