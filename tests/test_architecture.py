@@ -19,7 +19,7 @@ PACKAGE = ROOT / "ltlplan"
 # Lowest first. A unit is a top-level module or subpackage of ltlplan (planning/guided counts as planning).
 LAYERS: list[set[str]] = [
     {"errors", "sizing", "ragged", "_ragged_kernels", "stats", "_lazy",    # the base; ``__init__`` names
-     "__init__"},                                                          #   the verbs lazily, by string
+     "_jit", "__init__"},                                                  #   the verbs lazily, by string
     {"world"},                                                             # maps, regions, files
     {"motion", "automata", "patterns"},                                    # robots (OMPL), formulas (Spot),
                                                                            #   mission patterns (no Spot)
