@@ -25,8 +25,9 @@ def _refuse_single_robot_options(args: argparse.Namespace) -> None:
     if args.robot != "point" or args.turning_radius is not None:
         raise InputError("a team scenario gives each robot's model in its team entry (robot, "
                          "turning_radius)", source="--robot" if args.robot != "point" else "--turning-radius")
-    if args.sampler != "uniform":
-        raise InputError("the guided sampler is not available for teams yet", source="--sampler")
+    if args.sampler not in ("uniform", "guided"):
+        raise InputError(f"the {args.sampler} sampler is for one robot; a team's roadmaps are sampled "
+                         "uniform or guided", source="--sampler")
     if args.smv is not None:
         raise InputError("a NuSMV model of a team is not available", source="--smv")
     if args.cost != "length" or args.reverse_penalty is not None:
@@ -59,7 +60,7 @@ def run_team(args: argparse.Namespace, ctx: Context, team: Any, targets: dict[st
     mode = args.team_mode or "auto"
     common = dict(radius=args.radius, seed=args.seed, team_cost=args.team_cost or "sum",
                   search_budget=args.search_budget, finite=args.finite, team_mode=mode,
-                  construction=args.construction)
+                  construction=args.construction, sampler=args.sampler)
     then = {"auto": "exact or scalable mode", "exact": "joint product and lasso search",
             "scalable": "scalable mode"}[mode]
     if args.until_found:

@@ -99,5 +99,5 @@ def test_a_renamed_obstacle_label_is_the_one_checked(tmp_path):
 
 
 def test_teams_refuse_the_reachable_sampler():
-    with pytest.raises(InputError, match=r"^sampler: not available for a team scenario"):
+    with pytest.raises(InputError, match=r"^sampler: the reachable sampler is for one robot"):
         plan("fig1_team", "G !obstacle & F r1.goal1", samples=20, sampler="reachable")

@@ -32,13 +32,16 @@ import numpy as np
 from ltlplan.automata import formula_propositions
 from ltlplan.errors import InputError, JobTooLargeError
 from ltlplan.motion.base import motion_model
+from ltlplan.planning.guided.guided import guided_roadmap
 from ltlplan.planning.missions import check_construction, mission_automaton
 from ltlplan.planning.planner import _shortest_period, check_search_budget
 from ltlplan.planning.search import Lasso, cheapest_lasso, cheapest_path
+from ltlplan.planning.team.guidance import guidance_formula
 from ltlplan.planning.team.plan import TeamPlan
 from ltlplan.planning.team.product import RobotGraph, check_joint_vertices, joint_product
 from ltlplan.planning.team.scalable import plan_scalable
 from ltlplan.roadmap.prm import build_roadmap, resolve_radius
+from ltlplan.roadmap.sampling import check_sampler
 from ltlplan.world.inputs import flag_parameter, integer_parameter, real_parameter
 from ltlplan.world.team import Team, load_team, share_map_caches
 
@@ -86,17 +89,32 @@ def _check_options(team_cost: str, search_budget: float | None, team_mode: str =
     return check_search_budget(search_budget)
 
 
+def check_team_sampler(sampler: object) -> str:
+    """Return ``sampler`` if a team can use it: ``"uniform"`` or ``"guided"``.
+
+    Examples
+    --------
+    >>> check_team_sampler("guided")
+    'guided'
+    """
+    if sampler in ("uniform", "guided"):
+        return str(sampler)
+    check_sampler(sampler)  # an unknown name: the message lists the samplers
+    raise InputError(f"the {sampler} sampler is for one robot; a team's roadmaps are sampled 'uniform' or "
+                     "'guided'", source="sampler")
+
+
 def plan_team_for(scenario: Any, formula: str, **options: Any) -> TeamPlan:
     """:func:`ltlplan.plan` on a team scenario: :func:`plan_team`, or with ``until_found``
     :func:`plan_team_until_found`, refusing the options that are per robot in a team (``robot``,
-    ``turning_radius``) or not available for teams yet (``sampler``)."""
+    ``turning_radius``)."""
     until_found = flag_parameter(options.pop("until_found", False), "until_found")
     max_samples = options.pop("max_samples", 10_000)
-    defaults = {"sampler": "uniform", "robot": "point", "turning_radius": None}
+    defaults = {"robot": "point", "turning_radius": None}
     for name, default in defaults.items():
         if name in options and options.pop(name) != default:
-            raise InputError("not available for a team scenario (each robot's model is in its team entry; "
-                             "the guided and reachable samplers are single-robot only)", source=name)
+            raise InputError("not available for a team scenario (each robot's model is in its team "
+                             "entry)", source=name)
     if until_found:
         options.pop("samples", None)
         return plan_team_until_found(scenario, formula, max_samples=max_samples, **options)
@@ -113,7 +131,8 @@ def plan_team_until_found(scenario: Any, formula: str, *, radius: float = 0.2, s
     ``max_samples``).
 
     Every round rebuilds each robot's roadmap from the same per-robot seed, so for point robots a round's
-    samples extend the previous round's (the uniform sampler draws them in order) and the rounds cost at
+    samples extend the previous round's (the uniform sampler draws them in order; the guided one draws
+    each round anew, guided by that round's roadmap) and the rounds cost at
     most ``growth / (growth − 1)`` times the last one. Each round is :func:`plan_team` (the exact mode
     when the joint product fits, else, with ``team_mode="auto"``, the scalable one), so a found plan is
     certified or bounded exactly as there. ``radius`` is a fixed connection radius (``"auto"`` needs a
@@ -151,7 +170,7 @@ def plan_team_until_found(scenario: Any, formula: str, *, radius: float = 0.2, s
 
 def plan_team(scenario: Any, formula: str, *, samples: int = 100, radius: float | str = 0.2, seed: int = 0,
               team_cost: str = "sum", search_budget: float | None = None, finite: bool = False,
-              team_mode: str = "auto", construction: str = "spot") -> TeamPlan:
+              team_mode: str = "auto", construction: str = "spot", sampler: str = "uniform") -> TeamPlan:
     """Plan for a team ([spec §11]): the certified cheapest lasso of the joint product (exact mode), or,
     when that product is too large, the scalable mode (:mod:`ltlplan.planning.team.scalable`).
 
@@ -176,6 +195,9 @@ def plan_team(scenario: Any, formula: str, *, samples: int = 100, radius: float 
     construction
         ``"spot"`` (default) or ``"auto"``: how the automaton is made
         (:func:`~ltlplan.planning.missions.mission_automaton`).
+    sampler
+        ``"uniform"`` (default) or ``"guided"``: each robot's roadmap guided by what the formula asks of
+        that robot (:mod:`ltlplan.planning.team.guidance`); the planning on the roadmaps is the same.
 
     Raises
     ------
@@ -194,6 +216,7 @@ def plan_team(scenario: Any, formula: str, *, samples: int = 100, radius: float 
     text = check_team_formula(formula, team)
     _check_options(team_cost, search_budget, team_mode)   # before the roadmaps: refusals before heavy work
     check_construction(construction)
+    sampler = check_team_sampler(sampler)
     start = time.perf_counter()
     roadmaps = []
     maps = [robot.region_map for robot in team.robots]
@@ -202,7 +225,13 @@ def plan_team(scenario: Any, formula: str, *, samples: int = 100, radius: float 
         model = motion_model(robot.robot, robot.turning_radius)
         model.space(robot.region_map)
         r = resolve_radius(radius, robot.region_map, samples, model)
-        roadmaps.append(build_roadmap(robot.region_map, samples, r, seed=robot_seed(seed, i), robot=model))
+        guide = guidance_formula(text, team, i) if sampler == "guided" else None
+        if guide is None:
+            ts = build_roadmap(robot.region_map, samples, r, seed=robot_seed(seed, i), robot=model)
+        else:
+            ts = guided_roadmap(robot.region_map, guide, samples, r, seed=robot_seed(seed, i), robot=model)
+            ts.stats["guidance"] = guide
+        roadmaps.append(ts)
     seconds = {"roadmap": time.perf_counter() - start}
     return plan_on_roadmaps(team, roadmaps, text, team_cost=team_cost, search_budget=search_budget,
                             seconds=seconds, samples=samples, seed=seed, finite=finite, team_mode=team_mode,
