@@ -35,6 +35,14 @@ The seconds are end to end (``plan_team``: roadmaps, the per-robot plans, the sc
 the verification that ``plan_team`` runs before it returns (``TeamPlan.verify``: Spot on the joint word,
 every robot's steps, the separation); the building of the team scenario (the reference roadmap) is not
 counted. "cost / bound" is the cost over the proven lower bound of the scalable mode.
+
+**Guided against uniform.** ``--guided`` plans the depot team of ``--robots`` (the first size given) with
+each sampler (``plan_team(..., sampler=...)``, :mod:`ltlplan.planning.team.guidance`) for each of
+``--guided-samples`` per robot and ``--seeds`` seeds, and prints how many found a plan (a refusal of the
+scalable mode, a robot whose roadmap cannot do an allocated task, counts as not found), the median seconds
+and the median cost of the found ones: the table of ``docs/teams.md`` § The guided sampler for a team::
+
+    python benchmarks/team.py --guided --robots 10 --guided-samples 500 1000 2000 --seeds 1 2 3
 """
 
 from __future__ import annotations
@@ -158,6 +166,34 @@ def scalable_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def guided_table(robots: int, sizes: list[int], seeds: list[int], radius: float) -> str:
+    """The markdown table of ``--guided`` (module docstring)."""
+    from ltlplan.errors import InputError
+    from ltlplan.planning.team.planner import plan_team
+
+    team, formula = depot_team(robots, 0.0), depot_formula(robots)
+    lines = ["| samples per robot | sampler | found | median s | median cost (m) |",
+             "|---:|---|---:|---:|---:|"]
+    for samples in sizes:
+        for sampler in ("uniform", "guided"):
+            seconds, costs = [], []
+            for seed in seeds:
+                start = time.perf_counter()
+                try:
+                    plan = plan_team(team, formula, samples=samples, radius=radius, seed=seed,
+                                     sampler=sampler)
+                    if plan.found:
+                        costs.append(float(plan.cost))
+                except InputError:
+                    pass
+                seconds.append(time.perf_counter() - start)
+            cost = f"{float(np.median(costs)):.1f}" if costs else "-"
+            lines.append(f"| {samples} | {sampler} | {len(costs)} / {len(seeds)} | "
+                         f"{float(np.median(seconds)):.1f} | {cost} |")
+            print(lines[-1], file=sys.stderr, flush=True)
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=1)
@@ -171,7 +207,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--radius-depot", type=float, default=0.8, help="radius in metres (--scalable)")
     parser.add_argument("--separation-depot", type=float, default=0.0, help="metres (--scalable)")
     parser.add_argument("--profile", action="store_true", help="cProfile each scalable run (to stderr)")
+    parser.add_argument("--guided", action="store_true", help="guided against uniform on the depot instead")
+    parser.add_argument("--guided-samples", type=int, nargs="+", default=[500, 1000, 2000])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3], help="seeds (--guided)")
     args = parser.parse_args(argv)
+    if args.guided:
+        print(guided_table(args.robots[0], args.guided_samples, args.seeds, args.radius_depot))
+        return 0
     if args.scalable:
         found = []
         for robots in args.robots:

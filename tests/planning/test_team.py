@@ -674,11 +674,15 @@ def test_cli_until_found_for_a_team(tmp_path):
     assert main(["plan", "fig1_team", "--formula", "G F r1.goal1", "--until-found", "--samples", "50"]) == 2
 
 
-@pytest.mark.parametrize(("robots", "separation", "with_max"),
-                         [(2, 0.0, False), (2, 0.12, True), (3, 0.08, False)])
-def test_the_compiled_expansion_writes_the_numpy_expansions_edges(robots, separation, with_max):
-    """The joint product's layers expanded by the compiled kernel and by the array code: the same edges,
-    weights and order, state for state (fig1_team with a third robot, 40 samples each, a patrol)."""
+@pytest.mark.parametrize(("robots", "separation", "with_max", "mode"),
+                         [(2, 0.0, False, "compiled"), (2, 0.12, True, "compiled"),
+                          (3, 0.08, False, "compiled"),
+                          (2, 0.12, True, "python")])   # Python: the smallest (its loops take minutes on 3)
+def test_the_compiled_passes_build_the_array_codes_product(robots, separation, with_max, mode, monkeypatch):
+    """The joint product of point robots built by the two passes of the kernels (run as Python and
+    compiled) and by the layered array code: the same states, and the same CSR matrices entry for entry
+    (fig1_team with a third robot, 40 samples each, a patrol)."""
+    from ltlplan import _jit
     from ltlplan.planning.team import product as joint
 
     data = yaml.safe_load((Path(__file__).resolve().parents[2] / "ltlplan" / "world" / "data"
@@ -696,14 +700,17 @@ def test_the_compiled_expansion_writes_the_numpy_expansions_edges(robots, separa
     sizes = np.array([g.num_vertices for g in graphs])
     radix = np.concatenate([[1], np.cumprod(sizes)[:-1]]).astype(np.int64)
     pairs = [(i, j) for j in range(robots) for i in range(j)] if separation > 0 else []
-    compiled = joint._CompiledExpansion(graphs, radix, strides, moves, succ, Q, pairs, separation**2,
-                                        with_max)
-    states = np.arange(int(np.prod(sizes)) * Q, dtype=np.int64)[::7]         # every 7th product state
-    ours = compiled(states)
-    reference = joint._expand(states, graphs, radix, strides, moves, succ, Q, pairs, separation**2,
-                              separation**2, [None] * robots, 2, with_max)
-    assert len(ours[0]) > 100
-    for a, b in zip(ours, reference, strict=True):
+    initial = np.sort(moves[0, automaton.initial, :succ[0, automaton.initial]].astype(np.int64))
+    monkeypatch.setattr(_jit, "SMALL", 10**18 if mode == "python" else 0)
+    monkeypatch.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+    ours = joint._points_product(graphs, Q, radix, strides, moves, succ, pairs, separation**2, initial,
+                                 with_max, 1.0)
+    assert ours is not None
+    reference = joint._layered_product(graphs, Q, radix, strides, moves, succ, pairs, separation**2,
+                                       separation**2, [None] * robots, 2, initial, with_max)
+    assert np.array_equal(ours[0], reference[0]) and ours[1].nnz > 100
+    for a, b in zip(ours[1:], reference[1:], strict=True):
         assert (a is None) == (b is None)
         if a is not None:
-            assert np.array_equal(a, b)
+            for name in ("indptr", "indices", "data"):
+                assert np.array_equal(getattr(a, name), getattr(b, name)), name

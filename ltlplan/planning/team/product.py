@@ -18,21 +18,23 @@ for every combination of the robots' label sets (at most Π|L_i| combinations).
 Product. A product state is (joint vertex x, automaton state q), globally numbered x·Q + q; (x, q) → (y, q2)
 is an edge when x → y is a joint step and B may move q → q2 reading the letter of y, exactly as for one
 robot ([spec §4]). The initial states are (x0, q) for q ∈ δ(q_init, J(x0)). Only the reachable part is
-built: breadth first, one whole layer (the states first reached in the previous layer) at a time, each
-layer's successors generated without a Python loop per state — per-robot options by CSR offsets, their
-Cartesian product by mixed-radix counting, the automaton's moves by a table look-up; for point robots by a
-compiled loop (:mod:`ltlplan.planning.team._kernels`) that writes the same edges in the same order as the
-array code (:func:`_expand`, which cars use: their separation is sampled along curves). Every reached state
-is expanded exactly once (a dense bitmap marks reached states), so the edge list is complete: the result is
-the same reachable product that a single-robot planner would build on the joint transition system, handed to
-the one certified search (:func:`ltlplan.planning.search.cheapest_lasso`) as a
-:class:`~ltlplan.planning.product.ProductGraph`.
+built. For point robots, two compiled passes (:mod:`ltlplan.planning.team._kernels`), as for one robot:
+a breadth-first search marks the reachable states and counts each one's edges, then every row is written
+straight into CSR arrays, its columns already increasing. Cars, whose separation is sampled along their
+curves, are explored one whole layer (the states first reached in the previous layer) at a time by array
+code (:func:`_expand`) — per-robot options by CSR offsets, their Cartesian product by mixed-radix counting,
+the automaton's moves by a table look-up — and a test checks that both constructions give the same
+matrix for point robots. Either way every reached state is expanded exactly once (a dense bitmap marks
+reached states), so the edge set is complete: the result is the same reachable product that a
+single-robot planner would build on the joint transition system, handed to the one certified search
+(:func:`ltlplan.planning.search.cheapest_lasso`) as a :class:`~ltlplan.planning.product.ProductGraph`.
 
 Size. Before any of this, :func:`check_joint_size` estimates the product (the joint vertices each robot can
 reach, with a letter the automaton can read, times the robots' mean branching) and refuses, with the
 estimate, a job that does not fit in memory ([spec §10]); while exploring, the edges found so far are
-checked the same way after every chunk, so that a product larger than its estimate is refused too, before
-it exhausts the memory.
+checked the same way after every chunk (by the compiled passes, once its edges are counted and before
+they are written), so that a product larger than its estimate is refused too, before it exhausts the
+memory.
 
 The module is a little over 500 lines because the joint transition system, its letters, the size checks
 and both expansions (arrays and compiled) are one construction that must agree on every edge.
@@ -59,9 +61,12 @@ if TYPE_CHECKING:
 
 # Rows of successor candidates generated at once (bounds the temporaries of one chunk of a layer).
 _CHUNK_ROWS = 1 << 20
-# Bytes per product edge while building it and searching it: source, target, two weights, the CSR copy,
-# its transpose and the search's per-edge work arrays (measured order of magnitude, kept generous).
-_BYTES_PER_EDGE = 112
+# Bytes per product edge while building it and searching it. The layered array code (cars) keeps source,
+# target and two weights per edge, then the CSR copy, its transpose and the search's per-edge arrays
+# (measured order of magnitude, kept generous); the compiled passes of point robots keep the CSR arrays
+# alone (12 bytes) before the search: 2 robots × 300 samples, 15.4 million edges, peaked at 580 MB in all,
+# about 25 bytes per edge above the libraries, against 1.2 GB for the layered construction.
+_BYTES_PER_EDGE = {"layered": 112, "points": 40}
 ADVICE = ("the scalable mode (--team-mode auto or scalable) plans such teams, not certified; or lower "
           "samples or radius, or plan for fewer robots")
 # Letter combinations the label table may enumerate (Π |L_i|): beyond it the exact mode refuses at once.
@@ -197,7 +202,7 @@ def _label_table(graphs: Sequence[RobotGraph], automaton: BuchiAutomaton | Finit
 
 def check_joint_size(graphs: Sequence[RobotGraph], succ: np.ndarray, enterable: np.ndarray) -> float:
     """Refuse ([spec §10]) a joint product whose estimated memory exceeds what is available; return the
-    estimated number of product edges.
+    estimated number of candidate joint steps its construction looks at (states × joint options).
 
     Only the vertices that robot i reaches from its x0 in its own roadmap (R_i of them) can be part of a
     joint state, and a product state (y, q) needs a move into q reading J(y). So the states are at most
@@ -228,8 +233,10 @@ def check_joint_size(graphs: Sequence[RobotGraph], succ: np.ndarray, enterable: 
             f"exact mode)")
     # Plus the bitmap of reached states, one byte for every (joint vertex, automaton state).
     bitmap = float(np.prod([float(g.num_vertices) for g in graphs])) * Q
-    check_memory(what, _bytes(states, edges) + bitmap, parameter="samples", advice=ADVICE)
-    return edges
+    points = all(g.turning_radius is None for g in graphs)
+    check_memory(what, _bytes(states, edges, "points" if points else "layered") + bitmap, parameter="samples",
+                 advice=ADVICE)
+    return states * branching
 
 
 def check_joint_vertices(graphs: Sequence[RobotGraph]) -> None:
@@ -256,9 +263,9 @@ def check_joint_vertices(graphs: Sequence[RobotGraph]) -> None:
                  advice=ADVICE)
 
 
-def _bytes(states: float, edges: float) -> float:
+def _bytes(states: float, edges: float, construction: str) -> float:
     """Peak bytes of a product with this many states and edges (built and searched)."""
-    return float("inf") if states >= 2.0**62 else states * 16.0 + edges * _BYTES_PER_EDGE
+    return float("inf") if states >= 2.0**62 else states * 16.0 + edges * _BYTES_PER_EDGE[construction]
 
 
 def joint_product(graphs: Sequence[RobotGraph],
@@ -289,7 +296,7 @@ def joint_product(graphs: Sequence[RobotGraph],
     sizes = np.array([g.num_vertices for g in graphs], dtype=np.int64)
     radix = np.concatenate([[1], np.cumprod(sizes)[:-1]]).astype(np.int64)
     joint_count = int(np.prod(sizes))
-    check_joint_size(graphs, succ, enterable)
+    candidates = check_joint_size(graphs, succ, enterable)
     pairs = [(i, j) for j in range(k) for i in range(j)] if separation > 0 else []
     sep_sq = separation * separation
     # Cars' steps as curves sampled at one common count (the module docstring of separation.py).
@@ -307,32 +314,49 @@ def joint_product(graphs: Sequence[RobotGraph],
     sampled_sq = (separation + margin) ** 2
     combo0 = int(sum(int(g.label_index[0]) * int(s) for g, s in zip(graphs, strides, strict=True)))
     first = moves[combo0, automaton.initial, :succ[combo0, automaton.initial]]
-    reached = np.zeros(joint_count * Q, dtype=bool)
     initial_global = np.sort(first.astype(np.int64))  # joint vertex 0 is every robot at its x0
+    built = None if any(cars) else _points_product(graphs, Q, radix, strides, moves, succ, pairs, sep_sq,
+                                                   initial_global, with_max, candidates)
+    if built is not None:
+        states, graph, max_graph = built
+    else:
+        states, graph, max_graph = _layered_product(graphs, Q, radix, strides, moves, succ, pairs, sep_sq,
+                                                    sampled_sq, samples, count, initial_global, with_max)
+    product = ProductGraph(num_ts_states=joint_count, num_automaton_states=Q, states=states, graph=graph,
+                           initial=np.searchsorted(states, initial_global).astype(np.int64),
+                           accepting=np.asarray(automaton.accepting, dtype=bool)[states % Q],
+                           seconds=time.perf_counter() - start)
+    return JointProduct(product=product, max_graph=max_graph, sizes=sizes)
+
+
+def _layered_product(graphs: Sequence[RobotGraph], Q: int, radix: np.ndarray, strides: np.ndarray,
+                     moves: np.ndarray, succ: np.ndarray, pairs: list[tuple[int, int]], sep_sq: float,
+                     sampled_sq: float, samples: list[np.ndarray | None], count: int,
+                     initial_global: np.ndarray, with_max: bool
+                     ) -> tuple[np.ndarray, sp.csr_matrix, sp.csr_matrix | None]:
+    """The reachable product explored one layer at a time by the array code (:func:`_expand`): cars, and
+    teams whose rows are too long for the compiled passes."""
+    k = len(graphs)
+    joint_count = int(np.prod([g.num_vertices for g in graphs]))
+    reached = np.zeros(joint_count * Q, dtype=bool)
     reached[initial_global] = True
     frontier = initial_global
     parts: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]] = []
     layers, edges_so_far, reached_count = 0, 0, len(initial_global)
     bitmap = float(joint_count) * Q
-    # Point robots: the compiled expansion (ltlplan.planning.team._kernels), the same edges in the same order.
-    compiled = _CompiledExpansion(graphs, radix, strides, moves, succ, Q, pairs, sep_sq, with_max) \
-        if not any(cars) else None
     while len(frontier):
         layers += 1
         found: list[np.ndarray] = []
         for chunk in _chunks(frontier, graphs, radix, Q):
-            if compiled is not None:
-                src, dst, w_sum, w_max = compiled(chunk)
-            else:
-                src, dst, w_sum, w_max = _expand(chunk, graphs, radix, strides, moves, succ, Q, pairs, sep_sq,
-                                                 sampled_sq, samples, count, with_max)
+            src, dst, w_sum, w_max = _expand(chunk, graphs, radix, strides, moves, succ, Q, pairs, sep_sq,
+                                             sampled_sq, samples, count, with_max)
             parts.append((src, dst, w_sum, w_max))
             found.append(dst)
             edges_so_far += len(src)
             # The estimate is not a bound: check the product as it grows, and stop before it cannot fit.
             check_memory(f"the joint product of {k} robots (more than {edges_so_far:.3g} edges so far, "
-                         f"exact mode)", _bytes(reached_count, edges_so_far) + bitmap, parameter="samples",
-                         advice=ADVICE)
+                         f"exact mode)", _bytes(reached_count, edges_so_far, "layered") + bitmap,
+                         parameter="samples", advice=ADVICE)
         targets = np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
         new = np.unique(targets[~reached[targets]])       # most targets are reached already: drop them first
         reached[new] = True
@@ -363,52 +387,85 @@ def joint_product(graphs: Sequence[RobotGraph],
     if with_max:
         max_graph = graph_of(np.concatenate([p[3] for p in parts if p[3] is not None]) if parts
                              else np.zeros(0))
-    product = ProductGraph(num_ts_states=joint_count, num_automaton_states=Q, states=states, graph=graph,
-                           initial=np.searchsorted(states, initial_global).astype(np.int64),
-                           accepting=np.asarray(automaton.accepting, dtype=bool)[states % Q],
-                           seconds=time.perf_counter() - start)
-    return JointProduct(product=product, max_graph=max_graph, sizes=sizes)
+    return states, graph, max_graph
 
 
-class _CompiledExpansion:
-    """:func:`_expand` for point robots, compiled (:func:`ltlplan.planning.team._kernels.expand_points`):
-    the robots' arrays concatenated once, then per chunk a counting pass and a writing pass."""
+def _far_enough(sep_sq: float, scale: float) -> float:
+    """The distance two robots' start points must exceed by the sum of their steps' lengths for the steps
+    to keep them ``separation`` apart without the closed form being evaluated: the separation with a
+    margin of 10⁻⁹ times it and the largest coordinate ``scale`` (module docstring of
+    :mod:`ltlplan.planning.team._kernels`)."""
+    separation = float(np.sqrt(sep_sq))
+    return separation + 1e-9 * (separation + scale + 1.0)
 
-    def __init__(self, graphs: Sequence[RobotGraph], radix: np.ndarray, strides: np.ndarray,
-                 moves: np.ndarray, succ: np.ndarray, Q: int, pairs: list[tuple[int, int]], sep_sq: float,
-                 with_max: bool) -> None:
-        from ltlplan.planning.team._kernels import expand_points
 
-        def offsets(lengths: list[int]) -> np.ndarray:
-            return np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+def _points_product(graphs: Sequence[RobotGraph], Q: int, radix: np.ndarray, strides: np.ndarray,
+                    moves: np.ndarray, succ: np.ndarray, pairs: list[tuple[int, int]], sep_sq: float,
+                    initial_global: np.ndarray, with_max: bool, estimate: float
+                    ) -> tuple[np.ndarray, sp.csr_matrix, sp.csr_matrix | None] | None:
+    """The reachable product of point robots by the two compiled passes of
+    :mod:`ltlplan.planning.team._kernels`: (states, graph, max graph), or None when one state's row could
+    have more candidate edges than a scratch row should hold (then the layered array code builds it)."""
+    from ltlplan.planning.team import _kernels
 
-        # Always compiled: a layer's joint steps are many times its states (the product of the degrees).
-        self._kernel = expand_points.compiled
-        self._args = (
-            int(Q), np.asarray(radix, dtype=np.int64),
-            np.array([g.num_vertices for g in graphs], dtype=np.int64),
-            offsets([len(g.ptr) for g in graphs]), np.concatenate([g.ptr for g in graphs]).astype(np.int64),
-            offsets([len(g.head) for g in graphs]),
-            np.concatenate([g.head for g in graphs]).astype(np.int64),
-            np.concatenate([g.weight for g in graphs]).astype(np.float64),
-            offsets([len(g.label_index) for g in graphs]),
-            np.concatenate([g.label_index for g in graphs]).astype(np.int64),
-            np.asarray(strides, dtype=np.int64), np.ascontiguousarray(moves), np.ascontiguousarray(succ),
-            np.ascontiguousarray(np.concatenate([g.positions for g in graphs]), dtype=np.float64),
-            offsets([len(g.positions) for g in graphs]),
-            np.array(pairs, dtype=np.int64).reshape(-1, 2), float(sep_sq))
-        self._with_max = with_max
+    max_options = max(int(g.degree.max()) if g.num_vertices else 0 for g in graphs) + 1
+    max_row = float(max_options) ** len(graphs) * moves.shape[2]
+    if max_row > _CHUNK_ROWS:
+        return None
 
-    def __call__(self, glob: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
-        glob = np.ascontiguousarray(glob, dtype=np.int64)
-        counts = np.zeros(len(glob), dtype=np.int64)
-        empty_i, empty_f = np.zeros(0, dtype=np.int64), np.zeros(0)
-        total = self._kernel(glob, *self._args, True, counts, empty_i, empty_i, empty_f, empty_f)
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-        src, dst = np.empty(total, dtype=np.int64), np.empty(total, dtype=np.int64)
-        w_sum, w_max = np.empty(total), np.empty(total)
-        self._kernel(glob, *self._args, False, starts, src, dst, w_sum, w_max)
-        return src, dst, w_sum, (w_max if self._with_max else None)
+    def offsets(lengths: list[int]) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+
+    sizes = np.array([g.num_vertices for g in graphs], dtype=np.int64)
+    common = (
+        int(Q), np.asarray(radix, dtype=np.int64), sizes,
+        offsets([len(g.ptr) for g in graphs]), np.concatenate([g.ptr for g in graphs]).astype(np.int64),
+        offsets([len(g.head) for g in graphs]), np.concatenate([g.head for g in graphs]).astype(np.int64),
+        np.concatenate([g.weight for g in graphs]).astype(np.float64),
+        offsets([len(g.label_index) for g in graphs]), np.concatenate([g.label_index for g in graphs]),
+        np.asarray(strides, dtype=np.int64), np.ascontiguousarray(moves), np.ascontiguousarray(succ),
+        np.ascontiguousarray(np.concatenate([g.positions for g in graphs]), dtype=np.float64),
+        offsets([len(g.positions) for g in graphs]),
+        np.array(pairs, dtype=np.int64).reshape(-1, 2), float(sep_sq),
+        _far_enough(sep_sq, max(float(np.abs(g.positions).max(initial=0.0)) for g in graphs)))
+    # Each pass looks at every candidate joint step of every reached state once: about ``estimate`` of
+    # them, each one digit per robot and one distance per pair (the size that ltlplan._jit reads).
+    work = max(estimate, 1.0) * (len(graphs) + len(pairs))
+    bitmap = int(np.prod(sizes.astype(float))) * Q
+    reached = np.zeros(bitmap, dtype=bool)
+    order, lengths = _kernels.joint_reach.run(work, initial_global, *common, reached, max_options,
+                                              int(max_row))
+    del reached
+    sort = np.argsort(order, kind="stable")
+    states = order[sort]
+    indptr = np.zeros(len(states) + 1, dtype=np.int64)
+    np.cumsum(lengths[sort], out=indptr[1:])
+    del order, lengths, sort
+    K, nnz = len(states), int(indptr[-1])
+    check_memory(f"the joint product of {len(graphs)} robots ({K:.3g} states, {nnz:.3g} edges, exact mode)",
+                 _bytes(K, nnz, "points"), parameter="samples", advice=ADVICE)
+    index_type = np.int32 if max(K, nnz) < 2**31 - 1 else np.int64
+    if bitmap <= 2.0 * nnz and K < 2**31:
+        # A rank per bitmap entry (4 bytes, at most 8 per edge here): a gather, not a binary search.
+        rank = np.zeros(bitmap, dtype=index_type)
+        rank[states] = np.arange(K, dtype=index_type)
+    else:
+        rank = np.zeros(0, dtype=index_type)
+    indices = np.empty(nnz, dtype=index_type)
+    w_sum = np.empty(nnz)
+    w_max = np.empty(nnz if with_max else 0)
+    wrong = _kernels.joint_rows.run(work, states, *common, max_options, int(max_row), rank, indptr, indices,
+                                    w_sum, w_max, with_max)
+    assert wrong == 0, "the two passes over the joint product disagree"
+    del rank
+    indptr = indptr.astype(index_type)
+
+    def graph_of(weights: np.ndarray) -> sp.csr_matrix:
+        g = sp.csr_matrix((weights, indices, indptr), shape=(K, K))
+        g.has_sorted_indices = True   # each row's columns increase (module docstring of _kernels)
+        return g
+
+    return states, graph_of(w_sum), (graph_of(w_max) if with_max else None)
 
 
 def _decode(glob: np.ndarray, graphs: Sequence[RobotGraph], radix: np.ndarray, Q: int
