@@ -10,7 +10,11 @@ of obstacles; the run is certified (the joint product is searched exactly) and e
     python benchmarks/team.py --radius2 0.1 --radius3 0.22 --seed 2
 
 Wall-clock seconds are per stage (roadmaps, product, search) and include the compiled kernels' warm-up
-only in the first run of a process.
+only in the first run of a process (a warm-up plan of 2 × 40 samples runs first). A third row is the
+reference of the issue's target, measured in the same run: one robot on ``fig1`` with the report's formula
+and about as many product edges as the 2 × 300 team (m = edges / 40, fig1's product edges per sample at
+r = sqrt(17 μ(D) / (π m)), as in ``benchmarks/scale.py``); "µs per edge" is (product + search) seconds
+per product edge.
 
 **Scalable mode.** ``--scalable`` plans teams of 10, 30 and 100 point robots (``--robots``) on the built-in
 ``depot`` map (Nav2's occupancy grid, 30.2 m × 15.35 m; disks of radius 0.2 m, walls and keepout mask grown
@@ -58,6 +62,35 @@ import yaml
 
 GOALS = ("goal1", "goal3", "goal2")
 STARTS = ([0.02, 0.02], [0.98, 0.02], [0.3, 0.7])
+
+
+def single_reference(edges: int, seed: int) -> dict:
+    """One robot on fig1 with about ``edges`` product edges (module docstring): the reference row."""
+    import math
+
+    from ltlplan.automata import buchi_automaton
+    from ltlplan.planning.product import build_product
+    from ltlplan.planning.search import cheapest_lasso
+    from ltlplan.roadmap.prm import build_roadmap
+    from ltlplan.world.builtins import load
+
+    m = max(1000, int(edges / 40))
+    region_map = load("fig1")
+    radius = math.sqrt(17.0 / (math.pi * m))
+    start = time.perf_counter()
+    ts = build_roadmap(region_map, m, radius, seed=seed)
+    t_roadmap = time.perf_counter() - start
+    automaton = buchi_automaton("G(!obstacle & F goal1 & F goal2 & F goal3)")
+    start = time.perf_counter()
+    product = build_product(ts, automaton)
+    t_product = time.perf_counter() - start
+    start = time.perf_counter()
+    lasso = cheapest_lasso(product)
+    t_search = time.perf_counter() - start
+    return {"robots": 1, "samples": m, "radius": radius, "found": lasso.found, "optimal": lasso.optimal,
+            "cost": lasso.cost, "states": product.num_states, "edges": product.num_edges,
+            "seconds": t_roadmap + t_product + t_search, "t_roadmap": t_roadmap, "t_product": t_product,
+            "t_search": t_search}
 
 
 def run(robots: int, samples: int, radius: float, seed: int, separation: float) -> dict:
@@ -224,17 +257,20 @@ def main(argv: list[str] | None = None) -> int:
                 print(found[-1]["method"], file=sys.stderr)
         print(scalable_table(found))
         return 0
+    run(2, 40, 0.3, args.seed, args.separation)   # warm-up: numba loads its cached kernels here
     rows = [run(2, 300, args.radius2, args.seed, args.separation),
             run(3, 60, args.radius3, args.seed, args.separation)]
+    rows.append(single_reference(rows[0]["edges"], args.seed))
     print("| robots × samples | r | found | certified | cost | product states | product edges | roadmaps s "
-          "| product s | search s | total s |")
-    print("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|")
+          "| product s | search s | total s | µs per edge |")
+    print("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         cost = f"{r['cost']:.4f}" if r["cost"] is not None else "-"
-        print(f"| {r['robots']} × {r['samples']} | {r['radius']:g} | {r['found']} | {r['optimal']} | "
+        per_edge = 1e6 * (r["t_product"] + r["t_search"]) / max(r["edges"], 1)
+        print(f"| {r['robots']} × {r['samples']:,} | {r['radius']:.3g} | {r['found']} | {r['optimal']} | "
               f"{cost} | "
-              f"{r['states']} | {r['edges']} | {r['t_roadmap']:.2f} | {r['t_product']:.2f} | "
-              f"{r['t_search']:.2f} | {r['seconds']:.2f} |")
+              f"{r['states']:,} | {r['edges']:,} | {r['t_roadmap']:.2f} | {r['t_product']:.2f} | "
+              f"{r['t_search']:.2f} | {r['seconds']:.2f} | {per_edge:.3f} |")
     return 0
 
 
