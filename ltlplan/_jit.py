@@ -47,6 +47,13 @@ SMALL = 200_000
 COMPILED_ONCE_LOADED = True
 
 
+def load_compiler() -> None:
+    """Import numba now, so that every later call of a kernel in this process runs compiled
+    (:data:`COMPILED_ONCE_LOADED`): for a process that runs many jobs, such as a sweep's worker, which
+    then pays numba's fixed cost once and runs even its small jobs at compiled speed."""
+    import numba  # noqa: F401
+
+
 def python_pays(work: float) -> bool:
     """Whether a loop of about ``work`` elementary steps runs as Python in this process."""
     return work <= SMALL and not (COMPILED_ONCE_LOADED and "numba" in sys.modules)

@@ -359,7 +359,8 @@ def _as_case(case: SweepCase | str) -> SweepCase:
 
 
 def _load_engines() -> None:
-    """Start of a worker process: import OMPL and Spot with SIGINT ignored, then handle it as usual.
+    """Start of a worker process: import OMPL, Spot and numba with SIGINT ignored, then handle it as usual.
+    (numba: a worker runs many plans, so its compiled loops pay for their loading; :mod:`ltlplan._jit`.)
 
     A Ctrl-C at a terminal reaches every worker too. One that lands while OMPL's compiled module
     initializes becomes a C++ exception and aborts the worker with a core dump; ignored during the import,
@@ -371,6 +372,9 @@ def _load_engines() -> None:
     try:
         import ltlplan.automata
         import ltlplan.roadmap.prm  # noqa: F401
+        from ltlplan import _jit
+
+        _jit.load_compiler()
     finally:
         signal.signal(signal.SIGINT, previous)
 
