@@ -257,6 +257,89 @@ def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch): 
     return dist, pred
 
 
+@nb.njit(cache=True, inline="always")
+def _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit, want_pred, target,
+            prefetch):  # pragma: no cover - compiled
+    """Dijkstra with a potential (A*): states leave the heap in order of ``dist + potential``; a state is
+    kept iff its distance is at most ``limit`` and its key at most ``key_limit``.
+
+    With a consistent potential (``potential[u] <= w(u, v) + potential[v]`` on every edge, ``inf`` allowed
+    where nothing useful lies beyond) every kept state leaves the heap at its final distance, which is the
+    same sum in the same order of relaxation as plain Dijkstra's. A state whose key exceeds ``key_limit``
+    is reported unreached (``inf``) even when its distance is within ``limit``. A state improved after it
+    left the heap (only where rounding breaks consistency) is put back and scanned again, so the distances
+    are exact in any case. With ``target`` >= 0 the search stops when the target leaves the heap (its
+    distance is then final; others may not be). With a non-empty ``at_pos`` the weight of entry e is
+    ``data[at_pos[e]]`` (a transpose that points into the forward graph's weights, :func:`transpose`).
+    """
+    by_pos = at_pos.size > 0
+    n = indptr.size - 1
+    dist = np.full(n, np.inf)
+    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
+    keys = np.empty(n)
+    nodes = np.empty(n, dtype=np.int32)
+    slot = np.full(n, -1, dtype=np.int32)
+    size = 0
+    for k in range(sources.size):
+        s, d0 = sources[k], start[k]
+        key = d0 + potential[s]
+        if d0 <= limit and key <= key_limit and d0 < dist[s]:
+            dist[s] = d0
+            if slot[s] < 0:
+                _sift_up(keys, nodes, slot, size, key, s)
+                size += 1
+            else:
+                _sift_up(keys, nodes, slot, slot[s], key, s)
+    while size > 0:
+        u = nodes[0]
+        du = dist[u]
+        if u == target:
+            break
+        slot[u] = -1
+        size -= 1
+        if size > 0:
+            _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            nd = du + (data[at_pos[e]] if by_pos else data[e])
+            if nd <= limit and dist[v] > nd:
+                key = nd + potential[v]
+                if not key <= key_limit:
+                    continue
+                dist[v] = nd
+                if want_pred:
+                    pred[v] = u
+                at = slot[v]
+                if at < 0:
+                    if prefetch:
+                        first, last = indptr[v], indptr[v + 1] - 1
+                        _prefetch(indices, first)
+                        _prefetch(indices, last)
+                        _prefetch(data, first)
+                        _prefetch(data, first + 8)
+                        _prefetch(data, last)
+                    _sift_up(keys, nodes, slot, size, key, v)
+                    size += 1
+                else:
+                    _sift_up(keys, nodes, slot, at, key, v)
+    # States pruned by their key never got a distance; a state whose key passed is exact.
+    return dist, pred
+
+
+@nb.njit(cache=True)
+def _guided_prefetching(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit,
+                        want_pred, target):  # pragma: no cover - compiled
+    return _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit, want_pred,
+                   target, True)
+
+
+@nb.njit(cache=True)
+def _guided_plain(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit,
+                  want_pred, target):  # pragma: no cover - compiled
+    return _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit, want_pred,
+                   target, False)
+
+
 @nb.njit(cache=True)
 def _search_prefetching(indptr, indices, data, sources, start, limit, want_pred):  # pragma: no cover
     return _search(indptr, indices, data, sources, start, limit, want_pred, True)
@@ -281,6 +364,7 @@ def _pick_search():
 
 
 _SEARCH = _pick_search()
+_GUIDED = _guided_prefetching if _SEARCH is _search_prefetching else _guided_plain
 
 
 def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sources: np.ndarray,
@@ -293,3 +377,42 @@ def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, so
     empty array unless ``want_pred``).
     """
     return _SEARCH(indptr, indices, data, sources, start, limit, want_pred)
+
+
+def guided_shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, at_pos: np.ndarray,
+                          sources: np.ndarray, start: np.ndarray, limit: float, potential: np.ndarray,
+                          key_limit: float, want_pred: bool,
+                          target: int = -1) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`shortest_paths` with a potential (A*, :func:`_guided`): ``dist[v]`` as there where
+    ``dist[v] <= limit`` and ``dist[v] + potential[v] <= key_limit``, ``inf`` elsewhere. ``potential`` must
+    be consistent (``potential[u] <= w(u, v) + potential[v]``), a lower bound on what any useful
+    continuation from each state still costs; then each kept state's distance is exact. With a ``target``
+    (>= 0) the search stops once the target's distance is final. A non-empty ``at_pos`` reads the weight of
+    entry e as ``data[at_pos[e]]``."""
+    return _GUIDED(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit, want_pred,
+                   target)
+
+
+@nb.njit(cache=True)
+def transpose(indptr, indices, n):  # pragma: no cover - compiled
+    """The transpose of an n × n CSR pattern without its values: (indptr, indices, position), where
+    ``position[k]`` is the entry of the original that entry k of the transpose mirrors (so the original's
+    ``data[position]`` are the transpose's values). Rows come out with increasing columns. A counting
+    sort: two passes over the entries, int32 throughout (the caller checks that the entries fit)."""
+    m = indices.size
+    tptr = np.zeros(n + 1, dtype=np.int32)
+    for e in range(m):
+        tptr[indices[e] + 1] += 1
+    for v in range(n):
+        tptr[v + 1] += tptr[v]
+    fill = tptr[:n].copy()
+    tind = np.empty(m, dtype=np.int32)
+    tpos = np.empty(m, dtype=np.int32)
+    for u in range(n):
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            k = fill[v]
+            tind[k] = u
+            tpos[k] = e
+            fill[v] = k + 1
+    return tptr, tind, tpos

@@ -14,8 +14,8 @@ where d(s, ·) is the distance from the initial states and e = p means the short
 "the shortest path to p, then p's shortest cycle", which is not optimal, [spec §4]). The optimum is the
 least cost(p) over the *candidates*: the accepting states in non-trivial strongly connected components
 (only those lie on a cycle, and e ranges over p's component). Evaluating cost(p) exactly takes a forward
-and a reverse Dijkstra from p. The search evaluates as few candidates as it can, by branch and bound over
-sets of candidates with proven lower bounds:
+search from p and one back to p (below). The search evaluates as few candidates as it can, by branch and
+bound over sets of candidates with proven lower bounds:
 
 * ``cost(p) >= d(s, p)``: the prefix and the cycle's part from e to p form a path from s to p;
 * ``cost(p) >= min_C d(s, ·)`` + the cheapest edge out of p + the cheapest edge into p;
@@ -31,6 +31,20 @@ tight), until it is small enough to evaluate exactly. A candidate whose bound re
 is dropped; the search ends when none is left, which proves the best cost optimal. Dijkstra calls are cut
 with ``limit``: nothing at or beyond the best cost found can matter. ``docs/planning.md`` has the argument
 in full.
+
+Guided searches (A*). Those limits only cut a search at a radius around its sources, and on maps whose
+candidates all cost nearly the same (a patrol's accepting states all sit in its last goal, their lassos
+differ by millimetres) every bound and evaluation explored most of the product: 46 searches over 4.4
+million states took 74 s on a generated 16-region map at m = 10⁶. Once a first lasso is known, each
+component gets one more search, backwards from all of its candidates C: d(v, C), a lower bound on what a
+walk from v still costs before it can end at any candidate of any group. It is a consistent potential, so
+every later search of the component (both layers of a group bound, and an evaluation's forward search) is
+A* with it and a key limit: a state v is expanded only if its distance plus d(v, C) can still stay below
+the best cost, i.e. only states on nearly optimal lassos. The reverse search of an evaluation becomes a
+search *to* p from every entry e the forward search reached, started at d(s, e) + d(p, e) and stopped when
+p is settled. Pruning then follows the lassos, not the map's shape, and each search still returns the
+same distances as plain Dijkstra (:meth:`_Component.potentials` has the argument); on that map the search
+takes about a fifth of the time, with the same certified cost.
 
 Directed roadmaps. Nothing above uses the symmetry of T: the product is a directed graph even when T is
 undirected (the automaton moves one way), every d(·, ·) is a directed distance, and each bound is a walk in
@@ -101,13 +115,21 @@ class Lasso:
 
 
 def shortest_paths(graph: sp.csr_matrix, sources: np.ndarray | int, *, start: np.ndarray | None = None,
-                   limit: float = np.inf, predecessors: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                   limit: float = np.inf, predecessors: bool = False, potential: np.ndarray | None = None,
+                   key_limit: float = np.inf, target: int = -1,
+                   weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Dijkstra from ``sources`` on a CSR graph of non-negative weights: (distance, predecessor) per state.
 
     The distance is from the nearest source, or with ``start`` (a distance per source) the least
     ``start[k] + d(sources[k], ·)``; it is ``inf`` where it exceeds ``limit``, which is inclusive, as in
-    ``scipy.sparse.csgraph.dijkstra``. The predecessor is the state before it on a shortest path, −9999
-    where a path starts and where unreached (an empty array unless ``predecessors``). The compiled kernel
+    ``scipy.sparse.csgraph.dijkstra``. With a ``potential`` (consistent: ``potential[u] <= w(u, v) +
+    potential[v]`` on every edge) the search is A*: it is also ``inf`` where distance + potential exceeds
+    ``key_limit``, and exact elsewhere (:func:`ltlplan.planning._kernels.guided_shortest_paths`); with a
+    ``target`` it stops once the target's distance is final (only that one is then certain). With
+    ``weights``, ``graph.data`` holds positions into it instead of the weights themselves (the search's
+    transposes, ``_Component.reverse``, which so take 8 bytes an edge instead of 12). The predecessor is
+    the state before it on a shortest path, −9999 where a path starts and where unreached (an empty array
+    unless ``predecessors``). The compiled kernel
     (:func:`ltlplan.planning._kernels.shortest_paths`) gives scipy's distances bit for bit in about half its
     time on large products; on ties the predecessor may name another, equally short, path.
 
@@ -126,13 +148,23 @@ def shortest_paths(graph: sp.csr_matrix, sources: np.ndarray | int, *, start: np
 
     sources = np.atleast_1d(np.asarray(sources, dtype=np.int64))
     start = np.zeros(len(sources)) if start is None else np.asarray(start, dtype=np.float64)
+    if weights is not None or potential is not None:
+        if weights is None:
+            data, at_pos = np.asarray(graph.data, dtype=np.float64), np.zeros(0, dtype=np.int32)
+        else:
+            data, at_pos = weights, graph.data
+        if potential is None:
+            potential = np.zeros(graph.shape[0])
+        return _kernels.guided_shortest_paths(graph.indptr, graph.indices, data, at_pos, sources, start,
+                                              float(limit), potential, float(key_limit), bool(predecessors),
+                                              int(target))
     return _kernels.shortest_paths(graph.indptr, graph.indices, np.asarray(graph.data, dtype=np.float64),
                                    sources, start, float(limit), bool(predecessors))
 
 
-# What an evaluation that beats the best cost returns: (p, e, forward predecessors, reverse predecessors,
-# the closing state u of e = p's cycle).
-_Found = tuple[int, int, np.ndarray, np.ndarray, int]
+# What an evaluation that beats the best cost returns: (p, e, forward predecessors, the path e … p (None
+# when e = p), the closing state u of e = p's cycle).
+_Found = tuple[int, int, np.ndarray, list[int] | None, int]
 
 
 class _Component:
@@ -158,16 +190,50 @@ class _Component:
             self.graph = sp.csr_matrix((rows.data[keep], position[rows.indices[keep]], indptr),
                                        shape=(len(members), len(members)))
             self.graph.sort_indices()
-        self.reverse = self.graph.T.tocsr()
+        # The transpose holds, for each of its entries, the position of the forward entry it mirrors
+        # (int32), not a copy of the weight (float64): a third less memory, and every weight read from it
+        # is the forward graph's own number.
+        from ltlplan.planning import _kernels
+
+        if self.graph.nnz >= 2**31 - 1:
+            raise MemoryError(f"a product component of {self.graph.nnz:,} edges is beyond the search's "
+                              "int32 transpose")
+        n = self.graph.shape[0]
+        tptr, tind, tpos = _kernels.transpose(self.graph.indptr, self.graph.indices, n)
+        self.reverse = sp.csr_matrix((tpos, tind, tptr), shape=(n, n), copy=False)
+        self.weights = np.asarray(self.graph.data, dtype=np.float64)
         self.distance = distance[members]
         self.candidates = np.searchsorted(members, candidates_local)
         self.done = np.zeros(len(self.candidates), dtype=bool)
         self.lower = np.array(lower, dtype=np.float64)  # the candidates' initial bounds (_initial_bounds)
         cand = self.candidates
+        self.nearest = float(self.distance.min())  # min over the component of d(s, ·)
+        self._potential: np.ndarray | None = None
         if product.points is not None:
             self.coords = np.asarray(product.points)[product.ts_states[members[cand]]]
         else:
             self.coords = self.distance[cand, None]
+
+    def potentials(self, best: float) -> np.ndarray | None:
+        """The A* potential of the searches below, computed once per component (None while best is inf):
+        (1 − 10⁻⁶) d(v, C), C all the component's candidates, ``inf`` where d(v, C) exceeds the best cost
+        at the time.
+
+        Every group and candidate lies in C, so d(v, C) <= d(v, p) for every p searched later: a lower
+        bound on what a walk from v still costs before it can end at a candidate. A distance to a set is
+        consistent (d(u, C) <= w(u, v) + d(v, C)); the factor 1 − 10⁻⁶ keeps it so by a margin far above
+        rounding, so states leave the heap at their final distance, the same sums as plain Dijkstra's.
+        Beyond the best cost at the time nothing is useful: an infinite potential prunes such a state and
+        (consistency) everything reached only through it.
+        """
+        if self._potential is None:
+            if not np.isfinite(best):
+                return None
+            to_cand = shortest_paths(self.reverse, self.candidates, limit=best * (1.0 + 1e-9),
+                                     weights=self.weights)[0]
+            to_cand *= 1.0 - 1e-6
+            self._potential = to_cand
+        return self._potential
 
     def open(self, positions: np.ndarray, best: float) -> np.ndarray:
         """The positions among ``positions`` still worth examining: not evaluated, bound below best."""
@@ -202,13 +268,26 @@ class _Component:
         # covers the rounding of those sums; it only searches a little further.)
         reach = float(self.distance[sources].min())
         d0_limit = min(best, max(best - reach, 0.0) + 1e-9 * best) if np.isfinite(reach) else best
-        d0 = shortest_paths(g, sources, limit=d0_limit)[0]
+        # A* (``potentials``): a walk through v still needs d(v, S) >= d(v, C) to end at some p in S, so a
+        # state whose distance plus that reaches best (less min d(s, ·) in layer 0, where d(s, ·) is still
+        # to pay) cannot lower a bound below best.
+        pot = self.potentials(best)
+        slack = 1e-9 * best
+        if pot is None:
+            d0 = shortest_paths(g, sources, limit=d0_limit)[0]
+        else:
+            d0 = shortest_paths(g, sources, limit=d0_limit, potential=pot,
+                                key_limit=best - self.nearest + slack)[0]
         enter = d0 + self.distance
         cols = np.flatnonzero(enter < best)
         # Layer 1 entered at every v at D0(v) + d(s, v): a search that starts each v at that distance.
-        d1 = shortest_paths(g, cols, start=enter[cols], limit=best)[0]
+        if pot is None:
+            d1 = shortest_paths(g, cols, start=enter[cols], limit=best)[0]
+        else:
+            d1 = shortest_paths(g, cols, start=enter[cols], limit=best, potential=pot,
+                                key_limit=best + slack)[0]
         owner, pos = csr_row_entries(self.reverse, sources)
-        tails, weights = self.reverse.indices[pos], self.reverse.data[pos]
+        tails, weights = self.reverse.indices[pos], self.weights[self.reverse.data[pos]]
         last = np.minimum(d1[tails] + weights, self.distance[owner] + (d0[tails] + weights))
         bound = np.full(C, np.inf)
         np.minimum.at(bound, owner, last)
@@ -216,38 +295,76 @@ class _Component:
         self.lower[positions] = np.maximum(self.lower[positions], bound)
 
     def evaluate(self, position: int, best: float) -> tuple[float, _Found | None]:
-        """Evaluate cost(p) exactly for the candidate at ``position`` (one forward, one reverse search).
+        """Evaluate cost(p) exactly for the candidate at ``position`` (one forward search, then one to p).
 
         Only lassos cheaper than ``best`` matter, which bounds both searches: d(p, e) < best − d(s, p)
         (since d(s, e) + d(e, p) >= d(s, p)); then, with O(p) the cost of e = p's lasso (known from the
-        forward search), d(e, p) < min(best, O(p)) − min_e (d(s, e) + d(p, e)). So a cost below ``best`` is
-        exact. Returns the cost found and, if it is below ``best``, (p, e, forward predecessors, reverse
-        predecessors, closing state u of e = p's cycle).
+        forward search), only entries e with d(s, e) + d(p, e) + d(e, p) < min(best, O(p)) matter. Once
+        the component's potential is known (:meth:`potentials`, after the first evaluation) the forward
+        search is A* with it, and the second one is a single search *to* p: from every entry e ≠ p that the
+        forward search reached, started at d(s, e) + d(p, e), A* towards p with the same potential, stopped
+        when p's distance is final — min over e of that lasso's cost in one search that explores only
+        states on nearly optimal lassos. (The first evaluation computes the potential with O(p) as the
+        bound; only when even O(p) is infinite does a reverse Dijkstra from p give d(·, p) instead.)
+        So a cost below ``best`` is exact. Returns the cost found and, if it is below ``best``, (p, e,
+        forward predecessors, the path e … p or None when e = p, closing state u of e = p's cycle).
         """
         p = int(self.candidates[position])
         ds = self.distance
-        forward, fwd_pred = shortest_paths(self.graph, p, limit=best - ds[p], predecessors=True)  # d(p, ·)
+        # A useful e has d(p, e) + d(e, p) + d(s, e) < best, d(e, p) >= d(e, C) and d(s, e) >= min d(s, ·).
+        pot = self.potentials(best)
+        slack = 1e-9 * best if np.isfinite(best) else 0.0
+        if pot is None:
+            forward, fwd_pred = shortest_paths(self.graph, p, limit=best - ds[p], predecessors=True)
+        else:
+            forward, fwd_pred = shortest_paths(self.graph, p, limit=best - ds[p], predecessors=True,
+                                               potential=pot, key_limit=best - self.nearest + slack)
         # e = p: the shortest cycle through p, closed by an edge u → p.
         lo, hi = self.reverse.indptr[p], self.reverse.indptr[p + 1]
-        around = forward[self.reverse.indices[lo:hi]] + self.reverse.data[lo:hi]
+        around = forward[self.reverse.indices[lo:hi]] + self.weights[self.reverse.data[lo:hi]]
         j = int(np.argmin(around))
         closing = int(self.reverse.indices[lo + j])
         own = float(ds[p] + around[j])
         through = forward + ds
         # e = p's lasso is one candidate answer, so no other entry e matters unless it is cheaper still.
-        limit_r = min(own, best) - float(through.min())
-        backward, rev_pred = shortest_paths(self.reverse, p, limit=max(limit_r, 0.0),
-                                            predecessors=True)                                   # d(·, p)
-        total = through + backward
-        total[p] = own
-        entry = int(np.argmin(total))
-        cost = float(total[entry])
+        bound = min(own, best)
+        if pot is None:
+            pot = self.potentials(bound)  # the first evaluation: its own lasso is the first finite bound
+        to_p: list[int] | None = None
+        if pot is None:
+            limit_r = bound - float(through.min())
+            backward, rev_pred = shortest_paths(self.reverse, p, limit=max(limit_r, 0.0), predecessors=True,
+                                                weights=self.weights)                            # d(·, p)
+            total = through + backward
+            total[p] = own
+            entry = int(np.argmin(total))
+            cost = float(total[entry])
+            if entry != p:
+                to_p = _walk_back(rev_pred, entry)[::-1]                  # e … p (rev_pred points to p)
+        else:
+            entries = np.flatnonzero(through < bound)
+            entries = entries[entries != p]
+            cost, entry = own, p
+            if len(entries):
+                dist, pred = shortest_paths(self.graph, entries, start=through[entries], limit=bound,
+                                            predecessors=True, potential=pot, key_limit=bound + slack,
+                                            target=p)
+                if dist[p] < own:
+                    to_p = _walk_back(pred, p)                            # e … p
+                    entry = to_p[0]
+                    # The cost summed as a search from p backwards sums it (the reverse Dijkstra's order).
+                    ptr, cols = self.graph.indptr, self.graph.indices
+                    back = 0.0
+                    for a, b in zip(to_p[-2::-1], to_p[:0:-1], strict=True):
+                        k = ptr[a] + int(np.searchsorted(cols[ptr[a]:ptr[a + 1]], b))
+                        back = back + float(self.weights[k])
+                    cost = float(through[entry] + back)
         self.done[position] = True
         # Where the limits cut the search off, only cost(p) >= best is known.
         self.lower[position] = max(self.lower[position], min(cost, best))
         if not cost < best:
             return cost, None
-        return cost, (p, entry, fwd_pred, rev_pred, closing)
+        return cost, (p, entry, fwd_pred, to_p, closing)
 
 
 def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray, by_component: np.ndarray,
@@ -415,13 +532,12 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
     optimal = len(open_bounds) == 0
     lower_bound = best if optimal else float(min(best, open_bounds.min()))
 
-    ci, p, e, fwd_pred, rev_pred, closing = best_at
+    ci, p, e, fwd_pred, to_p, closing = best_at
     members = component(ci).members
     prefix = _walk_back(predecessors, int(members[e]))[:-1]
-    if e == p:
+    if to_p is None:
         cycle = _walk_back(fwd_pred, closing)                 # p … u; the edge u → p closes it
     else:
-        to_p = _walk_back(rev_pred, e)[::-1]                  # e … p (rev_pred points towards p)
         from_p = _walk_back(fwd_pred, e)                      # p … e
         cycle = to_p[:-1] + from_p[:-1]
     return finish(found=True, prefix=np.asarray(prefix, dtype=np.int64),
