@@ -38,12 +38,14 @@ seconds of each stage, the total (end to end: load, roadmap, automaton, product,
 resident memory (``ru_maxrss``). ``--repeats`` runs of each configuration keep the minimum of each
 column (the machine is shared: the minimum is the least disturbed run); costs must agree. Run::
 
-    python benchmarks/map_family.py [--seeds 8] [--m 1000000] [--formulas report visit sequenced-visit
-                                     patrol] [--repeats 2] [--seed 0] [--code DIR] [--json OUT.json]
+    python benchmarks/map_family.py [--seeds 8] [--only 4 5] [--m 1000000] [--formulas report visit
+                                     sequenced-visit patrol] [--repeats 2] [--seed 0] [--code DIR]
+                                     [--json OUT.json] [--list]
 
-A 10⁶ configuration takes 15 to 25 s and up to 2.5 GB; 8 maps × 4 formulas × 2 repeats about 20 minutes.
-``--m 100000`` is a quick run. ``--list`` prints the maps (regions, polygon vertices) without planning.
-The markdown table goes to stdout: one row per configuration, then the worst case of each column.
+A 10⁶ configuration took 14 to 43 s and up to 3 GB on the shared 2-core machine; the default run (8 maps
+× 4 formulas × 2 repeats) about 30 minutes. ``--m 100000`` is a quick run (about 2 minutes). ``--list``
+prints the maps (regions, polygon vertices) without planning. The markdown table goes to stdout: one row
+per configuration, then the worst case of each column.
 """
 
 from __future__ import annotations
