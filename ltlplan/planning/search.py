@@ -44,7 +44,7 @@ the best cost, i.e. only states on nearly optimal lassos. The reverse search of 
 search *to* p from every entry e the forward search reached, started at d(s, e) + d(p, e) and stopped when
 p is settled. Pruning then follows the lassos, not the map's shape, and each search still returns the
 same distances as plain Dijkstra (:meth:`_Component.potentials` has the argument); on that map the search
-takes about a fifth of the time, with the same certified cost.
+takes about a quarter of the time (74 s → 19 s), with the same certified cost.
 
 Directed roadmaps. Nothing above uses the symmetry of T: the product is a directed graph even when T is
 undirected (the automaton moves one way), every d(·, ·) is a directed distance, and each bound is a walk in
