@@ -57,6 +57,9 @@ states to the nearest accepting state; its docstring gives the certificate.
 
 Dijkstra's algorithm is compiled (:mod:`ltlplan.planning._kernels`, numba, loaded on first use); the
 rest is numpy and scipy (strongly connected components, the transpose).
+
+This module is long because the lasso search, its bounds and its guided searches share one certificate:
+splitting them would scatter the argument that the returned cost is the optimum.
 """
 
 from __future__ import annotations
