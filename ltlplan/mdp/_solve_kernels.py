@@ -17,13 +17,33 @@ Why the results are right:
   one division). This is the exact solution, as LU's is, up to rounding: the certificates that follow
   check the bounds built from it, not trust it. The kernel verifies the order at every entry rather than
   rely on how scipy numbers components, and reports a broken order, a component too large to solve
-  densely, or a zero pivot, instead of guessing.
+  densely, or a zero pivot, instead of guessing. :func:`chain_solve_part` stops at a component too large
+  for dense elimination and resumes after it: the caller solves that one block with a sparse LU (its
+  references outside are all solved by then, by the same triangular order), so one large component no
+  longer sends the whole chain to a general solver.
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
+
+
+@nb.njit(cache=True)
+def chain_order(label, n_labels):  # pragma: no cover - compiled
+    """Members of every component, contiguous: (start (n_labels + 1,), members (n,)), in state order."""
+    n = label.size
+    start = np.zeros(n_labels + 1, dtype=np.int64)
+    for s in range(n):
+        start[label[s] + 1] += 1
+    for c in range(n_labels):
+        start[c + 1] += start[c]
+    members = np.empty(n, dtype=np.int64)
+    fill = start[:-1].copy()
+    for s in range(n):
+        members[fill[label[s]]] = s
+        fill[label[s]] += 1
+    return start, members
 
 
 @nb.njit(cache=True)
@@ -36,24 +56,28 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
     divides by ``1 - A_ss``; a larger block (at most ``max_block`` states) is solved densely by Gaussian
     elimination with partial pivoting. Returns (x, status): 0 solved; 1 an entry breaks the order or a
     block is larger than ``max_block`` (nothing is claimed: use a general solver); 2 a pivot is 0 (the
-    system is singular in floating point).
+    system is singular in floating point). :func:`chain_solve_part` is the same loop, resumable after a
+    large block solved elsewhere.
     """
+    start, members = chain_order(label, n_labels)
+    x = np.zeros((label.size, rhs.shape[1]), dtype=np.float64)
+    status, _ = chain_solve_part(indptr, indices, data, rhs, label, start, members, x, 0, max_block)
+    return x, 1 if status == 3 else status
+
+
+@nb.njit(cache=True)
+def chain_solve_part(indptr, indices, data, rhs, label, start, members, x, c0,
+                     max_block):  # pragma: no cover - compiled
+    """The loop of :func:`chain_solve` from component ``c0`` on, writing ``x`` in place; returns (status,
+    component): status 0, 1 and 2 as there (1 only for a broken order), or 3 when component ``c`` is larger
+    than ``max_block``: the caller solves that block (everything it refers to outside is in ``x`` by then)
+    and resumes at ``c + 1``."""
     n = label.size
+    n_labels = start.size - 1
     k = rhs.shape[1]
-    x = np.zeros((n, k), dtype=np.float64)
-    start = np.zeros(n_labels + 1, dtype=np.int64)
-    for s in range(n):
-        start[label[s] + 1] += 1
-    for c in range(n_labels):
-        start[c + 1] += start[c]
-    members = np.empty(n, dtype=np.int64)
-    fill = start[:-1].copy()
-    for s in range(n):
-        members[fill[label[s]]] = s
-        fill[label[s]] += 1
     pos = np.full(n, -1, dtype=np.int64)
     acc = np.empty(k, dtype=np.float64)
-    for c in range(n_labels):
+    for c in range(c0, n_labels):
         size = start[c + 1] - start[c]
         if size == 1:
             s = members[start[c]]
@@ -65,18 +89,18 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
                 if t == s:
                     diag += data[e]
                 elif label[t] > c:
-                    return x, 1
+                    return 1, c
                 else:
                     for j in range(k):
                         acc[j] += data[e] * x[t, j]
             denom = 1.0 - diag
             if not denom > 0.0:
-                return x, 2
+                return 2, c
             for j in range(k):
                 x[s, j] = acc[j] / denom
             continue
         if size > max_block:
-            return x, 1
+            return 3, c
         M = np.zeros((size, size), dtype=np.float64)
         r = np.empty((size, k), dtype=np.float64)
         for i in range(size):
@@ -91,7 +115,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
                 if label[t] == c:
                     M[i, pos[t]] -= data[e]
                 elif label[t] > c:
-                    return x, 1
+                    return 1, c
                 else:
                     for j in range(k):
                         r[i, j] += data[e] * x[t, j]
@@ -101,7 +125,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
                 if abs(M[h, i]) > abs(M[p, i]):
                     p = h
             if M[p, i] == 0.0:
-                return x, 2
+                return 2, c
             if p != i:
                 for h in range(size):
                     M[i, h], M[p, h] = M[p, h], M[i, h]
@@ -125,7 +149,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
             pos[s] = -1
             for j in range(k):
                 x[s, j] = r[i, j]
-    return x, 0
+    return 0, n_labels
 
 
 @nb.njit(cache=True)

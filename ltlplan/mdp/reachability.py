@@ -153,37 +153,62 @@ _DENSE_WORK = 5e7
 def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
     """Solve ``(I - A_σ) x = rhs`` for the chain ``A_σ`` (substochastic rows; ``rhs`` (n,) or (n, k)).
 
-    A policy's chain on the maybe-states is nearly acyclic (on grids its strongly connected components
-    have tens of states), so the system is block triangular in the order of its components and is solved
-    one component at a time (:func:`ltlplan.mdp._solve_kernels.chain_solve`), a direct solve like LU without
-    its ordering and factorization of the whole matrix. scipy numbers the components sinks first; the
-    kernel checks that order at every entry and, where it does not hold or the components are too large
-    to eliminate densely (``_DENSE_BLOCK``, ``_DENSE_WORK``), the system goes to SuperLU instead.
+    A policy's chain on the maybe-states is nearly acyclic (on grids most of its strongly connected
+    components have a few states), so the system is block triangular in the order of its components and is
+    solved one component at a time (:func:`ltlplan.mdp._solve_kernels.chain_solve_part`), a direct solve
+    like LU without its ordering and factorization of the whole matrix. scipy numbers the components sinks
+    first; the kernel checks that order at every entry. A component over ``_DENSE_BLOCK`` states (a policy
+    walking inside a large end component, on open floor) is solved alone by SuperLU, with what it refers to
+    outside already solved, and the kernel resumes after it; only where the order does not hold, or the dense
+    eliminations would cost more than ``_DENSE_WORK``, does the whole system go to SuperLU.
     """
     from ltlplan.mdp import _solve_kernels
 
     n = A_sig.shape[0]
     A_sig = sp.csr_matrix(A_sig)
-    columns = rhs.reshape(n, -1).astype(np.float64)
+    columns = np.ascontiguousarray(rhs.reshape(n, -1), dtype=np.float64)
     n_labels, label = csgraph.connected_components(A_sig, directed=True, connection="strong")
     sizes = np.bincount(label).astype(np.float64)
+    small = sizes[(sizes > 1) & (sizes <= _DENSE_BLOCK)]
     status = 1
-    if sizes.max(initial=0.0) <= _DENSE_BLOCK and float(np.sum(sizes[sizes > 1] ** 3)) / 3 <= _DENSE_WORK:
-        x, status = _solve_kernels.chain_solve(A_sig.indptr, A_sig.indices, A_sig.data, columns, label,
-                                               n_labels, _DENSE_BLOCK)
+    if float(np.sum(small ** 3)) / 3 <= _DENSE_WORK:
+        start, members = _solve_kernels.chain_order(label, n_labels)
+        x = np.zeros_like(columns)
+        c = 0
+        while True:
+            status, c = _solve_kernels.chain_solve_part(A_sig.indptr, A_sig.indices, A_sig.data, columns,
+                                                       label, start, members, x, c, _DENSE_BLOCK)
+            if status != 3:
+                break
+            block = members[start[c]:start[c + 1]]
+            rows = A_sig[block]
+            inside = label[rows.indices] == c
+            if np.any(label[rows.indices[~inside]] > c):
+                status = 1                          # an entry to an unsolved component: order broken
+                break
+            outside = rows.copy()
+            outside.data = np.where(inside, 0.0, outside.data)
+            local = rows[:, block]
+            x[block] = _lu_solve(sp.identity(block.size, format="csr") - local,
+                                 columns[block] + outside @ x)
+            c += 1
     if status == 1:
-        M = (sp.identity(n, format="csr") - A_sig).tocsc()
-        try:
-            lu = sla.splu(M, permc_spec="COLAMD")
-        except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
-            raise _SingularError(str(exc)) from None
-        x = lu.solve(columns)
+        x = _lu_solve(sp.identity(n, format="csr") - A_sig, columns)
     elif status == 2:
         raise _SingularError("a pivot of the chain's system is 0")
     x = x.reshape(rhs.shape)
     if not np.all(np.isfinite(x)):
         raise _SingularError("non-finite solution")
     return x
+
+
+def _lu_solve(M: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """SuperLU's solution of ``M x = rhs``; an exactly singular factor is a :class:`_SingularError`."""
+    try:
+        lu = sla.splu(sp.csc_matrix(M), permc_spec="COLAMD")
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+        raise _SingularError(str(exc)) from None
+    return lu.solve(rhs)
 
 
 def _upstream(A_sig: sp.csr_matrix, seeds: np.ndarray) -> np.ndarray:

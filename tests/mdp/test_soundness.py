@@ -181,3 +181,20 @@ def test_sub_rows_is_the_maybe_states_sub_mdp():
     assert np.array_equal(A, Pm[:, states])
     assert np.allclose(b, Pm[:, yes].sum(axis=1), rtol=0, atol=1e-15)
     assert np.array_equal(exits, (Pm[:, ~maybe] > 0).any(axis=1))
+
+
+def test_chain_solve_takes_large_components_one_at_a_time(monkeypatch):
+    """A component over the dense limit is factorized alone (SuperLU on its own block, its references
+    outside already solved) and the kernel resumes after it: the solution is numpy's dense one."""
+    from ltlplan.mdp import reachability
+
+    sizes = []
+    splu = reachability.sla.splu
+    monkeypatch.setattr(reachability.sla, "splu", lambda M, **k: sizes.append(M.shape[0]) or splu(M, **k))
+    monkeypatch.setattr(reachability, "_DENSE_BLOCK", 16)
+    rng = np.random.default_rng(11)
+    A = _random_chain(rng, 240, 6)          # components of about 40 states, over the limit of 16
+    rhs = rng.random((240, 2))
+    x = reachability._solve_chain(A, rhs)
+    assert np.allclose(x, np.linalg.solve(np.eye(240) - A.toarray(), rhs), rtol=1e-10, atol=1e-12)
+    assert sizes and max(sizes) < 240     # blocks, never the whole system
