@@ -178,3 +178,87 @@ def group_best(indptr, indices, data, b, group, x, sigma):  # pragma: no cover -
         best[c] = top
         arg[c] = at
     return best, arg, current
+
+
+@nb.njit(cache=True)
+def walk_rows(indptr, indices, row_local, internal, seeds, n):  # pragma: no cover - compiled
+    """For every state that a backward breadth-first search from ``seeds`` reaches over internal rows: the
+    first internal row (in the search's order) with an entry into a state found before it; -1 elsewhere
+    and at the seeds.
+
+    An internal row's successors all lie in its state's own end component, so the search never leaves the
+    component of the seed it started from, and every state it picks a row for moves with positive
+    probability one step closer (in the search's distance) to a seed: the walk of
+    :func:`ltlplan.mdp.reachability._lift_policy`, which reaches a seed almost surely.
+    """
+    m = row_local.size
+    count = np.zeros(n + 1, dtype=np.int64)            # reverse graph of the internal rows' entries
+    for r in range(m):
+        if internal[r]:
+            for e in range(indptr[r], indptr[r + 1]):
+                count[indices[e] + 1] += 1
+    for t in range(n):
+        count[t + 1] += count[t]
+    rev = np.empty(count[n], dtype=np.int64)
+    fill = count[:-1].copy()
+    for r in range(m):
+        if internal[r]:
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                rev[fill[t]] = r
+                fill[t] += 1
+    pick = np.full(n, -1, dtype=np.int64)
+    found = np.zeros(n, dtype=np.bool_)
+    queue = np.empty(n, dtype=np.int64)
+    head = tail = 0
+    for s in seeds:
+        if not found[s]:
+            found[s] = True
+            queue[tail] = s
+            tail += 1
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(count[t], count[t + 1]):
+            r = rev[k]
+            s = row_local[r]
+            if not found[s]:
+                found[s] = True
+                pick[s] = r
+                queue[tail] = s
+                tail += 1
+    return pick
+
+
+@nb.njit(cache=True)
+def reach_count(indptr, indices, seeds):  # pragma: no cover - compiled
+    """Number of states of the chain (CSR rows ``indptr``, ``indices``; n = ``seeds.size``) that reach a
+    state with ``seeds`` True along its entries, the seeds included: a backward breadth-first search."""
+    n = seeds.size
+    count = np.zeros(n + 1, dtype=np.int64)
+    for s in range(n):
+        for e in range(indptr[s], indptr[s + 1]):
+            count[indices[e] + 1] += 1
+    for t in range(n):
+        count[t + 1] += count[t]
+    rev = np.empty(count[n], dtype=np.int64)
+    fill = count[:-1].copy()
+    for s in range(n):
+        for e in range(indptr[s], indptr[s + 1]):
+            t = indices[e]
+            rev[fill[t]] = s
+            fill[t] += 1
+    found = seeds.copy()
+    queue = np.flatnonzero(seeds)
+    queue = np.concatenate((queue, np.empty(n - queue.size, dtype=queue.dtype)))
+    head, tail = 0, int(seeds.sum())
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(count[t], count[t + 1]):
+            s = rev[k]
+            if not found[s]:
+                found[s] = True
+                queue[tail] = s
+                tail += 1
+    return tail

@@ -276,7 +276,8 @@ def _max_steps_bound(q: Quotient, tight: np.ndarray, sigma: np.ndarray, max_iter
 def _lift_policy(st: Structure, sub: SubMDP, q: Quotient, sigma: np.ndarray, mec: np.ndarray,
                  internal: np.ndarray) -> np.ndarray:
     """Global row chosen at every maybe-state: the quotient's choice; inside a MEC, an internal row that
-    moves toward the member owning the exit choice (breadth-first ranking), so the lifted chain is proper."""
+    moves toward the member owning the exit choice (breadth-first ranking,
+    :func:`ltlplan.mdp._solve_kernels.walk_rows`), so the lifted chain is proper."""
     n = sub.states.size
     chosen_sub = q.rows[sigma]                      # sub-row per class
     exit_local = sub.row_local[chosen_sub]
@@ -284,24 +285,15 @@ def _lift_policy(st: Structure, sub: SubMDP, q: Quotient, sigma: np.ndarray, mec
     rows[exit_local] = sub.rows[chosen_sub]
     rest = np.flatnonzero((mec >= 0) & (rows < 0))
     if rest.size:
-        # Backward search inside the MECs' internal choices from the exit members.
+        # Backward search inside the MECs' internal choices from the exit members (compiled): each remaining
+        # member gets an internal row with an entry into a member found before it.
+        from ltlplan.mdp import _solve_kernels
+
         A = sub.A
-        entry_row = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        live = internal[entry_row]
-        src = sub.row_local[entry_row[live]]
-        dst = A.indices[live]
-        seeds = exit_local[mec[exit_local] >= 0]
-        G = sp.csr_matrix((np.ones(src.size + seeds.size),
-                           (np.concatenate([dst, np.full(seeds.size, n)]), np.concatenate([src, seeds]))),
-                          shape=(n + 1, n + 1))
-        _, pred = csgraph.breadth_first_order(G, n, directed=True, return_predecessors=True)
-        # For each remaining member, an internal row with an entry into its BFS predecessor.
-        hit = live & (A.indices == pred[sub.row_local[entry_row]])
-        hit_rows = entry_row[hit]
-        owner = sub.row_local[hit_rows]
-        first_owner, first = np.unique(owner, return_index=True)
-        pick = np.full(n, -1, dtype=np.int64)
-        pick[first_owner] = hit_rows[first]
+        seeds = exit_local[mec[exit_local] >= 0].astype(np.int64)
+        pick = _solve_kernels.walk_rows(A.indptr, A.indices, sub.row_local, internal, seeds, n)
+        if np.any(pick[rest] < 0):
+            raise RuntimeError("a MEC member cannot walk to its exit")  # a bug, never a user error
         rows[rest] = sub.rows[pick[rest]]
     return rows
 
@@ -319,13 +311,10 @@ def _policy_lower(st: Structure, sub: SubMDP, rows: np.ndarray) -> np.ndarray:
     A_sig = sub.A[sub_row]
     b_sig = sub.b[sub_row]
     # Properness of the lifted chain: every maybe-state must reach the outside (mass leaving the states).
-    leaks = sub.exits[sub_row]
-    G = sp.csr_matrix(A_sig.T)
-    G = sp.vstack([G, sp.csr_matrix((np.ones(int(leaks.sum())), (np.zeros(int(leaks.sum()), dtype=np.int64),
-                                                                 np.flatnonzero(leaks))), shape=(1, n))])
-    G = sp.hstack([G, sp.csr_matrix((n + 1, 1))]).tocsr()
-    order = csgraph.breadth_first_order(G, n, directed=True, return_predecessors=False)
-    if order.size != n + 1:
+    from ltlplan.mdp import _solve_kernels
+
+    leaks = np.ascontiguousarray(sub.exits[sub_row], dtype=np.bool_)
+    if _solve_kernels.reach_count(A_sig.indptr, A_sig.indices, leaks) != n:
         raise RuntimeError("the lifted policy is not proper")  # a bug, never a user error
     xw = _solve_chain(A_sig, np.column_stack([b_sig, np.ones(n)]))
     x, w = np.clip(xw[:, 0], 0.0, 1.0), np.maximum(xw[:, 1], 1.0)

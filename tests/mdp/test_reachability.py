@@ -382,3 +382,50 @@ def test_tiny_probabilities_fall_back_on_sound_sweeps():
     assert r.epsilon <= 1e-6
     assert np.max(np.abs(r.values - ref)) <= 2 * r.epsilon + 1e-9
     assert np.array_equal(r.prob0, prob0) and np.array_equal(r.prob1, prob1)
+
+
+def _maze_labels(rng: np.random.Generator, rooms: int, pitch: int, wall: int) -> np.ndarray:
+    """A recursive-backtracker maze: ``rooms``² rooms, corridors ``pitch - wall`` wide, the goal in the
+    last room."""
+    n = rooms * pitch
+    labels = np.ones((n, n), dtype=np.int64)
+    seen = np.zeros((rooms, rooms), dtype=bool)
+    w, h = pitch - wall, wall // 2
+
+    def carve(a, b, c, d):
+        x0, y0 = min(a, c) * pitch + h, min(b, d) * pitch + h
+        labels[x0:max(a, c) * pitch + h + w, y0:max(b, d) * pitch + h + w] = 0
+
+    stack, seen[0, 0] = [(0, 0)], True
+    carve(0, 0, 0, 0)
+    while stack:
+        a, b = stack[-1]
+        steps = [(a + dx, b + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+        options = [(c, d) for c, d in steps if 0 <= c < rooms and 0 <= d < rooms and not seen[c, d]]
+        if not options:
+            stack.pop()
+            continue
+        c, d = options[int(rng.integers(len(options)))]
+        seen[c, d] = True
+        carve(a, b, c, d)
+        stack.append((c, d))
+    lo = (rooms - 1) * pitch + h
+    labels[lo:lo + w, lo:lo + w] = 2
+    return labels
+
+
+@pytest.mark.parametrize("rooms, pitch, wall", [(6, 4, 2), (5, 5, 2), (8, 3, 1)])
+def test_mazes_with_narrow_corridors_equal_storm(rooms, pitch, wall):
+    """Corridors 1 to 3 cells wide between walls: values that decay along the passages, large end
+    components on open floor (a policy walking inside them); within epsilon of Storm's sound values."""
+    labels = _maze_labels(np.random.default_rng(rooms * 10 + pitch), rooms, pitch, wall)
+    start = (wall // 2, wall // 2)
+    mdp = grid_mdp_from_labels(labels, SETS, start)
+    target, avoid = mdp.has_label("goal1"), mdp.has_label("obstacle")
+    r = max_reachability(mdp.transitions, mdp.row_start, target, avoid=avoid, epsilon=1e-6)
+    ref, prob0, prob1 = storm_check(mdp.transitions, mdp.row_start, target, avoid)
+    assert r.epsilon <= 1e-6
+    assert np.max(np.abs(r.values - ref)) <= 1e-6 + 1e-9
+    assert (r.lower <= ref + 1e-9).all() and (ref <= r.upper + 1e-9).all()
+    assert np.array_equal(r.prob1, prob1) and np.array_equal(r.prob0, prob0)
+    assert 0.0 < r.values[mdp.initial] < 1.0
