@@ -314,22 +314,11 @@ def grid_transitions(shape: tuple[int, int], p_intended: float = 0.8, p_side: fl
     slot_key = np.array([sk + [sk[-1]] * (width - len(sk)) for sk in slot_keys])   # (4, width)
     slot_of = np.array([[slot_keys[a].index(int(kk)) for kk in keys[a]] for a in range(4)])
     bounce_slot = np.array([slot_keys[a].index(0) for a in range(4)])
-    i = np.repeat(np.arange(nx), ny)
-    j = np.tile(np.arange(ny), nx)
-    inside_x = {dx: (i + dx >= 0) & (i + dx < nx) for dx in (-1, 0, 1)}
-    inside_y = {dy: (j + dy >= 0) & (j + dy < ny) for dy in (-1, 0, 1)}
-    data = np.zeros((4, width, S))     # slot-major, so every update below is a contiguous pass
-    for a in range(4):                 # 4 actions x (at most 4) outcomes: vectorized over all states
-        for o in range(probs.size):
-            inside = inside_x[int(offsets[a, o, 0])] & inside_y[int(offsets[a, o, 1])]
-            data[a, slot_of[a, o]] += probs[o] * inside
-            data[a, bounce_slot[a]] += probs[o] * ~inside
-    rows = data.transpose(2, 0, 1).reshape(4 * S, width)
-    present = rows > 0
-    targets = np.arange(S).repeat(4)[:, None] + np.tile(slot_key, (S, 1))
-    indptr = np.concatenate([[0], np.cumsum(present.sum(axis=1))])
-    P = sp.csr_matrix((rows[present], targets[present], indptr),
-                      shape=(4 * S, S))
+    from ltlplan.mdp import _grid_kernels
+
+    indptr, indices, data = _grid_kernels.fill_transitions(nx, ny, np.ascontiguousarray(offsets), probs,
+                                                           slot_key, slot_of, bounce_slot)
+    P = sp.csr_matrix((data, indices, indptr), shape=(4 * S, S))
     P.has_sorted_indices = True
     return P
 
@@ -374,6 +363,10 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
             inside = shapely.contains_properly(geom, boxes)
             area[inside] = hx * hy
             touch = ~inside & shapely.intersects(geom, boxes)
+            if touch.any():
+                # Cells that only share boundary with the polygon (on a map's pixel grid, the cells along
+                # its edges) overlap it with area 0: no intersection to compute.
+                touch[touch] = ~shapely.touches(geom, boxes[touch])
             if touch.any():
                 area[touch] = shapely.area(shapely.intersection(boxes[touch], geom))
         yield k, flat, area
