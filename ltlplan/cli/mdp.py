@@ -117,7 +117,7 @@ def run(args: argparse.Namespace, ctx: Context) -> int:
         ctx.say(f"simulated {args.simulate} runs: success rate {simulation.success_rate:.4f} "
                 f"(95% interval {low:.4f}-{high:.4f})")
     if json_out:
-        data = policy.to_json_dict()
+        data = policy.json_document()   # the grid arrays written row by row (ltlplan.mdp.jsonout)
         if simulation is not None:
             data["simulation"] = simulation.to_json_dict()
         out.write_json(json_out, data)

@@ -447,13 +447,15 @@ class Outputs:
             if not target.staged:
                 raise RuntimeError(f"{target.option} {target.given!r} was declared but never written")
             if target.document is not None:
-                text = json.dumps({**target.document, **extra}, indent=1, allow_nan=False) + "\n"
+                document = {**target.document, **extra}
                 if target.stdout:
-                    target.text = text
+                    target.text = json_text(document)
                 else:
                     assert target.tmp is not None
                     try:
-                        target.tmp.write_text(text)
+                        with open(target.tmp, "w", encoding="utf-8") as fh:
+                            for chunk in json_chunks(document):
+                                fh.write(chunk)
                     except OSError as exc:
                         raise target.refuse(f"cannot write {target.given!r} ({exc.strerror})") from None
         files = [t for t in self._targets if not t.stdout]
@@ -507,6 +509,33 @@ class Outputs:
         if not self._committed:
             with _interrupts_ignored():  # a second Ctrl-C must not stop the clean-up half way
                 self.discard()
+
+
+def json_chunks(document: Mapping[str, Any]) -> Iterator[str]:
+    """The text of a JSON document, in pieces, ending in a newline.
+
+    A document whose values have a ``json_chunks(indent)`` method (the grid arrays of ``mdp --json``,
+    :class:`ltlplan.mdp.jsonout.GridRows`) is streamed: one top-level key per line, those values row by row
+    and every other value by ``json.dumps`` on one line. Any other document is ``json.dumps(document,
+    indent=1)``, as it always was. NaN and infinities are refused either way (``allow_nan=False``).
+    """
+    if not any(hasattr(v, "json_chunks") for v in document.values()):
+        yield json.dumps(document, indent=1, allow_nan=False) + "\n"
+        return
+    separator = "{\n "
+    for key, value in document.items():
+        yield separator + json.dumps(key) + ": "
+        if hasattr(value, "json_chunks"):
+            yield from value.json_chunks(" ")
+        else:
+            yield json.dumps(value, allow_nan=False)
+        separator = ",\n "
+    yield "\n}\n"
+
+
+def json_text(document: Mapping[str, Any]) -> str:
+    """The whole text of :func:`json_chunks`."""
+    return "".join(json_chunks(document))
 
 
 def write_stdout(text: str) -> None:

@@ -328,10 +328,11 @@ class Policy:
 
         return plot_policy(self, ax=ax, **kwargs)
 
-    def to_json_dict(self) -> dict:
+    def to_json_dict(self, grids: bool = True) -> dict:
         """Return the ``mdp --json`` document of [spec §7] (grid arrays indexed ``[i][j]``); with
-        ``"finite": true`` for a finite mission ([spec §12])."""
-        values = self.values_grid()
+        ``"finite": true`` for a finite mission ([spec §12]). ``grids=False`` leaves ``labels``,
+        ``values`` and ``policy`` as None, in their places (for :meth:`json_document`)."""
+        values = self.values_grid() if grids else None
         return {
             "formula": self.formula,
             "probability": float(self.probability),
@@ -339,9 +340,10 @@ class Policy:
             "shape": [int(v) for v in self.mdp.shape],
             "cell_size": [float(v) for v in self.mdp.cell_size],
             "initial_cell": [int(v) for v in self.mdp.initial_cell],
-            "labels": self.mdp.labels_grid(),
-            "values": [[float(v) if np.isfinite(v) else None for v in row] for row in values.tolist()],
-            "policy": self.actions_grid(),
+            "labels": self.mdp.labels_grid() if grids else None,
+            "values": ([[float(v) if np.isfinite(v) else None for v in row] for row in values.tolist()]
+                       if values is not None else None),
+            "policy": self.actions_grid() if grids else None,
             **({"finite_memory": self._finite_memory_dict()} if self.automaton_hoa is not None else {}),
             **({"finite": True} if self.finite else {}),
             # A window of the whole grid (mdp --crop): grid arrays are indexed from its first cell.
@@ -349,6 +351,36 @@ class Policy:
                            "full_shape": [int(v) for v in self.mdp.full_shape]}}
                if self.mdp.full_shape is not None else {}),
         }
+
+    def json_document(self) -> dict:
+        """:meth:`to_json_dict` with its grid arrays (``labels``, ``values``, ``policy``) as
+        :class:`~ltlplan.mdp.jsonout.GridRows`, which the command line writes row by row: the same
+        document (``json.loads`` of its text equals :meth:`to_json_dict`), written some ten times faster.
+
+        Examples
+        --------
+        >>> import json, numpy as np
+        >>> from ltlplan.cli.outputs import json_text
+        >>> from ltlplan.mdp.grid import grid_mdp_from_labels
+        >>> mdp = grid_mdp_from_labels(np.array([[0], [1]]), [frozenset({"free"}), frozenset({"goal1"})])
+        >>> policy = synthesize(mdp, "F goal1")
+        >>> json.loads(json_text(policy.json_document())) == policy.to_json_dict()
+        True
+        """
+        from ltlplan.mdp.jsonout import GridRows
+
+        mdp = self.mdp
+        s = np.arange(mdp.num_states)
+        m = self.cell_memory()
+        a = np.asarray(self.actions)[m, s]
+        none = (a < 0) | np.asarray(self.failure)[m, s]
+        document = self.to_json_dict(grids=False)
+        document["labels"] = GridRows(index=np.asarray(mdp.label_index).reshape(mdp.shape),
+                                      items=[sorted(ls) for ls in mdp.label_sets])
+        document["values"] = GridRows(numbers=self.values_grid())
+        document["policy"] = GridRows(index=np.where(none, len(mdp.actions), a).reshape(mdp.shape),
+                                      items=[*mdp.actions, None])
+        return document
 
     def _finite_memory_dict(self) -> dict:
         # The whole controller (memory layers and the automaton as memory update) of docs/ltl_mdp.md §3.
