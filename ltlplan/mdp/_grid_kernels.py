@@ -14,16 +14,17 @@ import numpy as np
 
 
 @nb.njit(cache=True)
-def fill_transitions(nx, ny, offsets, probs, slot_key, slot_of, bounce_slot):  # pragma: no cover - compiled
-    """Return (indptr, indices, data) of the (4 S, S) matrix: row ``4 s + a``, slots of ``slot_key[a]``."""
+def fill_transitions(nx, ny, offsets, probs, slot_key, slot_of, bounce_slot, indptr, indices,
+                     data):  # pragma: no cover - compiled
+    """Fill the CSR arrays of the (4 S, S) matrix, row ``4 s + a`` over the slots of ``slot_key[a]``; with
+    ``indices`` and ``data`` of size 0, only count: return the number of entries either way."""
     S = nx * ny
     actions, width = slot_key.shape
     k = probs.size
-    indptr = np.empty(actions * S + 1, dtype=np.int64)
-    indices = np.empty(actions * S * width, dtype=np.int64)
-    data = np.empty(actions * S * width, dtype=np.float64)
+    write = indices.size > 0
     val = np.zeros(width, dtype=np.float64)
-    indptr[0] = 0
+    if write:
+        indptr[0] = 0
     e = 0
     for s in range(S):
         i = s // ny
@@ -40,8 +41,10 @@ def fill_transitions(nx, ny, offsets, probs, slot_key, slot_of, bounce_slot):  #
                     val[bounce_slot[a]] += probs[o]
             for w in range(width):
                 if val[w] > 0:
-                    indices[e] = s + slot_key[a, w]
-                    data[e] = val[w]
+                    if write:
+                        indices[e] = s + slot_key[a, w]
+                        data[e] = val[w]
                     e += 1
-            indptr[s * actions + a + 1] = e
-    return indptr, indices[:e].copy(), data[:e].copy()
+            if write:
+                indptr[s * actions + a + 1] = e
+    return e
