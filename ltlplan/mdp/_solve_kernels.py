@@ -262,3 +262,63 @@ def reach_count(indptr, indices, seeds):  # pragma: no cover - compiled
                 queue[tail] = s
                 tail += 1
     return tail
+
+
+@nb.njit(cache=True)
+def layered_policy(indptr, indices, data, b, group):  # pragma: no cover - compiled
+    """A first policy for policy iteration: per state (row group), the row with the most probability into
+    states strictly nearer to the target, by the layers of a backward breadth-first search (layer 0:
+    a row moves into the target, ``b > 0``); the first row where no layer reaches. Any policy would do
+    (every one is proper on the quotient); this one follows the passages, so few improvements remain."""
+    nc = group.size - 1
+    m = b.size
+    owner = np.empty(m, dtype=np.int64)
+    for c in range(nc):
+        for r in range(group[c], group[c + 1]):
+            owner[r] = c
+    count = np.zeros(nc + 1, dtype=np.int64)
+    for r in range(m):
+        for e in range(indptr[r], indptr[r + 1]):
+            count[indices[e] + 1] += 1
+    for t in range(nc):
+        count[t + 1] += count[t]
+    rev = np.empty(count[nc], dtype=np.int64)
+    fill = count[:-1].copy()
+    for r in range(m):
+        for e in range(indptr[r], indptr[r + 1]):
+            t = indices[e]
+            rev[fill[t]] = r
+            fill[t] += 1
+    unset = np.iinfo(np.int64).max
+    layer = np.full(nc, unset, dtype=np.int64)
+    queue = np.empty(nc, dtype=np.int64)
+    tail = 0
+    for r in range(m):
+        c = owner[r]
+        if b[r] > 0 and layer[c] == unset:
+            layer[c] = 0
+            queue[tail] = c
+            tail += 1
+    head = 0
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(count[t], count[t + 1]):
+            c = owner[rev[k]]
+            if layer[c] == unset:
+                layer[c] = layer[t] + 1
+                queue[tail] = c
+                tail += 1
+    sigma = np.empty(nc, dtype=np.int64)
+    for c in range(nc):
+        best = -1.0
+        sigma[c] = group[c]
+        for r in range(group[c], group[c + 1]):
+            mass = b[r]
+            for e in range(indptr[r], indptr[r + 1]):
+                if layer[indices[e]] < layer[c]:
+                    mass += data[e]
+            if mass > best:
+                best = mass
+                sigma[c] = r
+    return sigma

@@ -223,9 +223,16 @@ def _upstream(A_sig: sp.csr_matrix, seeds: np.ndarray) -> np.ndarray:
 
 
 def _policy_iteration(q: Quotient, sigma: np.ndarray | None = None, max_iter: int = 1000):
-    """Policy iteration for the values on the quotient; every policy there is proper (no end components)."""
+    """Policy iteration for the values on the quotient; every policy there is proper (no end components).
+
+    Without a first policy, it starts from the one that moves toward the target by the layers of a backward
+    search (:func:`ltlplan.mdp._solve_kernels.layered_policy`): through a long narrow passage (a maze with
+    corridors two cells wide), starting from the best one-step choices took hundreds of improvements, each
+    moving the values a few cells further along the passage."""
     if sigma is None:
-        _, sigma = _group_argmax(q.b, q.group)
+        from ltlplan.mdp import _solve_kernels
+
+        sigma = _solve_kernels.layered_policy(q.A.indptr, q.A.indices, q.A.data, q.b, q.group)
     return _improve(q.A, q.b, q.group, sigma, clip=True, max_iter=max_iter)
 
 
