@@ -360,6 +360,13 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
             wx = np.clip(np.minimum(cx1, xmax) - np.maximum(cx0, xmin), 0.0, None)
             wy = np.clip(np.minimum(cy1, ymax) - np.maximum(cy0, ymin), 0.0, None)
             area = (wx[:, None] * wy[None, :]).ravel()
+        elif _on_grid_lines(geom, (ox, oy), (hx, hy)):
+            # Every edge on a grid line (a map's pixels at one cell per pixel): each cell is inside or its
+            # interior misses the polygon, and its centre, half a cell from every edge, says which.
+            shapely.prepare(geom)
+            inside = shapely.contains_xy(geom, np.repeat(cx0 + 0.5 * hx, cj.size),
+                                         np.tile(cy0 + 0.5 * hy, ci.size))
+            area = np.where(inside, hx * hy, 0.0)
         else:
             boxes = shapely.box(np.repeat(cx0, cj.size), np.tile(cy0, ci.size),
                                 np.repeat(cx1, cj.size), np.tile(cy1, ci.size))
@@ -375,6 +382,26 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
             if touch.any():
                 area[touch] = shapely.area(shapely.intersection(boxes[touch], geom))
         yield k, flat, area
+
+
+def _on_grid_lines(geom, origin, cell_size, tol: float = 1e-12) -> bool:
+    """Whether every edge of the polygon runs along a grid line: every edge is axis-parallel and every
+    vertex lies on a corner of the cell grid (within ``tol`` of a cell, relative). Then the overlap of a
+    cell with the polygon is the whole cell or has area at most ``tol`` of it, far below the labelling
+    tolerance of [spec §5]."""
+    rings = shapely.get_rings(shapely.get_parts(geom))
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    if xy.size == 0:
+        return False
+    same_ring = ring[1:] == ring[:-1]
+    step = np.diff(xy, axis=0)[same_ring]
+    if not np.all((step[:, 0] == 0.0) | (step[:, 1] == 0.0)):
+        return False
+    for axis in (0, 1):
+        t = (xy[:, axis] - origin[axis]) / cell_size[axis]
+        if not np.all(np.abs(t - np.rint(t)) <= tol * np.maximum(1.0, np.abs(t))):
+            return False
+    return True
 
 
 def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[float, float],

@@ -723,3 +723,20 @@ def test_renamed_obstacle_label_on_a_map_is_over_approximated(tmp_path):
     assert wall.has_label("wall").sum() > 0 and not default.has_label("wall").any()
     p_default = synthesize(default, "!obstacle U room_a").probability
     assert synthesize(wall, "!wall U room_a").probability == p_default < 1.0
+
+
+def test_polygon_on_grid_lines_against_reference():
+    """A rectilinear polygon with a hole, every edge on a grid line (the labelling then reads cell
+    centres instead of intersecting): the labels of the exact overlap rule, and at a cell size whose
+    lines the edges do not follow, too."""
+    regions = [{"name": "R", "labels": ["obstacle"],
+                "polygon": [[0.1, 0.1], [0.6, 0.1], [0.6, 0.3], [0.3, 0.3], [0.3, 0.8], [0.1, 0.8]],
+                "holes": [[[0.15, 0.4], [0.25, 0.4], [0.25, 0.6], [0.15, 0.6]]]},
+               {"name": "G", "labels": ["goal1"],
+                "polygon": [[0.7, 0.7], [0.9, 0.7], [0.9, 0.9], [0.7, 0.9]]}]
+    region_map = scenario(regions)
+    for cell in (0.05, 0.1, 0.04):
+        mdp = grid_mdp(region_map, cell=cell)
+        ref = reference_labels(region_map, mdp.shape, mdp.cell_size)
+        got = mdp.labels_grid()
+        assert all(set(got[i][j]) == ref[i, j] for (i, j) in ref)
