@@ -28,8 +28,10 @@ Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long f
 
 Two numerical loops are compiled with numba in :mod:`ltlplan.mdp._solve_kernels`, which argues them: the
 Bellman products with the best choice per state, and the solve of a policy's chain one strongly connected
-component at a time (:func:`_solve_chain`; scipy numbers the components, SuperLU takes a chain whose
-components are large).
+component at a time (:func:`_solve_chain`; scipy numbers the components, SuperLU factorizes a component
+too large for dense elimination, alone). Policy iteration starts from the policy that follows the layers
+of a backward search toward the target (:func:`_policy_iteration`): any first policy gives the same
+fixpoint, so this changes only how many improvements it takes.
 
 The module is about 580 lines because the solve and its two certificates are one argument:
 the bounds are sound only for the policy the solve chose and the chain solver it used, and both
