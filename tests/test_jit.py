@@ -121,3 +121,14 @@ def test_a_small_plan_and_a_small_mdp_do_not_load_numba():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_json_numbers_are_the_same_both_ways(monkeypatch):
+    from ltlplan.mdp.jsonout import _number_rows
+
+    rng = np.random.default_rng(0)
+    values = np.concatenate([rng.random(2000), rng.random(300) ** 30,
+                             [0.0, 1.0, 1e-11, 0.5, 0.1, 1 - 1e-15, np.nan]])
+    values = values[: len(values) // 7 * 7].reshape(-1, 7)
+    py, nb = both_ways(monkeypatch, lambda: "".join(_number_rows(values, "  ")))
+    assert py == nb

@@ -17,7 +17,10 @@ Why the results are right:
   one division). This is the exact solution, as LU's is, up to rounding: the certificates that follow
   check the bounds built from it, not trust it. The kernel verifies the order at every entry rather than
   rely on how scipy numbers components, and reports a broken order, a component too large to solve
-  densely, or a zero pivot, instead of guessing.
+  densely, or a zero pivot, instead of guessing. :func:`chain_solve_part` stops at a component too large
+  for dense elimination and resumes after it: the caller solves that one block with a sparse LU (its
+  references outside are all solved by then, by the same triangular order), so one large component no
+  longer sends the whole chain to a general solver.
 """
 
 from __future__ import annotations
@@ -25,6 +28,23 @@ from __future__ import annotations
 import numpy as np
 
 from ltlplan._jit import kernel
+
+
+@kernel
+def chain_order(label, n_labels):  # pragma: no cover - compiled
+    """Members of every component, contiguous: (start (n_labels + 1,), members (n,)), in state order."""
+    n = label.size
+    start = np.zeros(n_labels + 1, dtype=np.int64)
+    for s in range(n):
+        start[label[s] + 1] += 1
+    for c in range(n_labels):
+        start[c + 1] += start[c]
+    members = np.empty(n, dtype=np.int64)
+    fill = start[:-1].copy()
+    for s in range(n):
+        members[fill[label[s]]] = s
+        fill[label[s]] += 1
+    return start, members
 
 
 @kernel
@@ -37,24 +57,28 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
     divides by ``1 - A_ss``; a larger block (at most ``max_block`` states) is solved densely by Gaussian
     elimination with partial pivoting. Returns (x, status): 0 solved; 1 an entry breaks the order or a
     block is larger than ``max_block`` (nothing is claimed: use a general solver); 2 a pivot is 0 (the
-    system is singular in floating point).
+    system is singular in floating point). :func:`chain_solve_part` is the same loop, resumable after a
+    large block solved elsewhere.
     """
+    start, members = chain_order(label, n_labels)
+    x = np.zeros((label.size, rhs.shape[1]), dtype=np.float64)
+    status, _ = chain_solve_part(indptr, indices, data, rhs, label, start, members, x, 0, max_block)
+    return x, 1 if status == 3 else status
+
+
+@kernel
+def chain_solve_part(indptr, indices, data, rhs, label, start, members, x, c0,
+                     max_block):  # pragma: no cover - compiled
+    """The loop of :func:`chain_solve` from component ``c0`` on, writing ``x`` in place; returns (status,
+    component): status 0, 1 and 2 as there (1 only for a broken order), or 3 when component ``c`` is larger
+    than ``max_block``: the caller solves that block (everything it refers to outside is in ``x`` by then)
+    and resumes at ``c + 1``."""
     n = label.size
+    n_labels = start.size - 1
     k = rhs.shape[1]
-    x = np.zeros((n, k), dtype=np.float64)
-    start = np.zeros(n_labels + 1, dtype=np.int64)
-    for s in range(n):
-        start[label[s] + 1] += 1
-    for c in range(n_labels):
-        start[c + 1] += start[c]
-    members = np.empty(n, dtype=np.int64)
-    fill = start[:-1].copy()
-    for s in range(n):
-        members[fill[label[s]]] = s
-        fill[label[s]] += 1
     pos = np.full(n, -1, dtype=np.int64)
     acc = np.empty(k, dtype=np.float64)
-    for c in range(n_labels):
+    for c in range(c0, n_labels):
         size = start[c + 1] - start[c]
         if size == 1:
             s = members[start[c]]
@@ -66,18 +90,18 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
                 if t == s:
                     diag += data[e]
                 elif label[t] > c:
-                    return x, 1
+                    return 1, c
                 else:
                     for j in range(k):
                         acc[j] += data[e] * x[t, j]
             denom = 1.0 - diag
             if not denom > 0.0:
-                return x, 2
+                return 2, c
             for j in range(k):
                 x[s, j] = acc[j] / denom
             continue
         if size > max_block:
-            return x, 1
+            return 3, c
         M = np.zeros((size, size), dtype=np.float64)
         r = np.empty((size, k), dtype=np.float64)
         for i in range(size):
@@ -92,7 +116,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
                 if label[t] == c:
                     M[i, pos[t]] -= data[e]
                 elif label[t] > c:
-                    return x, 1
+                    return 1, c
                 else:
                     for j in range(k):
                         r[i, j] += data[e] * x[t, j]
@@ -102,7 +126,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
                 if abs(M[h, i]) > abs(M[p, i]):
                     p = h
             if M[p, i] == 0.0:
-                return x, 2
+                return 2, c
             if p != i:
                 for h in range(size):
                     M[i, h], M[p, h] = M[p, h], M[i, h]
@@ -126,7 +150,7 @@ def chain_solve(indptr, indices, data, rhs, label, n_labels, max_block):  # prag
             pos[s] = -1
             for j in range(k):
                 x[s, j] = r[i, j]
-    return x, 0
+    return 0, n_labels
 
 
 @kernel
@@ -155,3 +179,147 @@ def group_best(indptr, indices, data, b, group, x, sigma):  # pragma: no cover -
         best[c] = top
         arg[c] = at
     return best, arg, current
+
+
+@kernel
+def walk_rows(indptr, indices, row_local, internal, seeds, n):  # pragma: no cover - compiled
+    """For every state that a backward breadth-first search from ``seeds`` reaches over internal rows: the
+    first internal row (in the search's order) with an entry into a state found before it; -1 elsewhere
+    and at the seeds.
+
+    An internal row's successors all lie in its state's own end component, so the search never leaves the
+    component of the seed it started from, and every state it picks a row for moves with positive
+    probability one step closer (in the search's distance) to a seed: the walk of
+    :func:`ltlplan.mdp.reachability._lift_policy`, which reaches a seed almost surely.
+    """
+    m = row_local.size
+    count = np.zeros(n + 1, dtype=np.int64)            # reverse graph of the internal rows' entries
+    for r in range(m):
+        if internal[r]:
+            for e in range(indptr[r], indptr[r + 1]):
+                count[indices[e] + 1] += 1
+    for t in range(n):
+        count[t + 1] += count[t]
+    rev = np.empty(count[n], dtype=np.int64)
+    fill = count[:-1].copy()
+    for r in range(m):
+        if internal[r]:
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                rev[fill[t]] = r
+                fill[t] += 1
+    pick = np.full(n, -1, dtype=np.int64)
+    found = np.zeros(n, dtype=np.bool_)
+    queue = np.empty(n, dtype=np.int64)
+    head = tail = 0
+    for s in seeds:
+        if not found[s]:
+            found[s] = True
+            queue[tail] = s
+            tail += 1
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(count[t], count[t + 1]):
+            r = rev[k]
+            s = row_local[r]
+            if not found[s]:
+                found[s] = True
+                pick[s] = r
+                queue[tail] = s
+                tail += 1
+    return pick
+
+
+@kernel
+def reach_count(indptr, indices, seeds):  # pragma: no cover - compiled
+    """Number of states of the chain (CSR rows ``indptr``, ``indices``; n = ``seeds.size``) that reach a
+    state with ``seeds`` True along its entries, the seeds included: a backward breadth-first search."""
+    n = seeds.size
+    count = np.zeros(n + 1, dtype=np.int64)
+    for s in range(n):
+        for e in range(indptr[s], indptr[s + 1]):
+            count[indices[e] + 1] += 1
+    for t in range(n):
+        count[t + 1] += count[t]
+    rev = np.empty(count[n], dtype=np.int64)
+    fill = count[:-1].copy()
+    for s in range(n):
+        for e in range(indptr[s], indptr[s + 1]):
+            t = indices[e]
+            rev[fill[t]] = s
+            fill[t] += 1
+    found = seeds.copy()
+    queue = np.flatnonzero(seeds)
+    queue = np.concatenate((queue, np.empty(n - queue.size, dtype=queue.dtype)))
+    head, tail = 0, int(seeds.sum())
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(count[t], count[t + 1]):
+            s = rev[k]
+            if not found[s]:
+                found[s] = True
+                queue[tail] = s
+                tail += 1
+    return tail
+
+
+@kernel
+def layered_policy(indptr, indices, data, b, group):  # pragma: no cover - compiled
+    """A first policy for policy iteration: per state (row group), the row with the most probability into
+    states strictly nearer to the target, by the layers of a backward breadth-first search (layer 0:
+    a row moves into the target, ``b > 0``); the first row where no layer reaches. Any policy would do
+    (every one is proper on the quotient); this one follows the passages, so few improvements remain."""
+    nc = group.size - 1
+    m = b.size
+    owner = np.empty(m, dtype=np.int64)
+    for c in range(nc):
+        for r in range(group[c], group[c + 1]):
+            owner[r] = c
+    count = np.zeros(nc + 1, dtype=np.int64)
+    for r in range(m):
+        for e in range(indptr[r], indptr[r + 1]):
+            count[indices[e] + 1] += 1
+    for t in range(nc):
+        count[t + 1] += count[t]
+    rev = np.empty(count[nc], dtype=np.int64)
+    fill = count[:-1].copy()
+    for r in range(m):
+        for e in range(indptr[r], indptr[r + 1]):
+            t = indices[e]
+            rev[fill[t]] = r
+            fill[t] += 1
+    unset = np.iinfo(np.int64).max
+    layer = np.full(nc, unset, dtype=np.int64)
+    queue = np.empty(nc, dtype=np.int64)
+    tail = 0
+    for r in range(m):
+        c = owner[r]
+        if b[r] > 0 and layer[c] == unset:
+            layer[c] = 0
+            queue[tail] = c
+            tail += 1
+    head = 0
+    while head < tail:
+        t = queue[head]
+        head += 1
+        for k in range(count[t], count[t + 1]):
+            c = owner[rev[k]]
+            if layer[c] == unset:
+                layer[c] = layer[t] + 1
+                queue[tail] = c
+                tail += 1
+    sigma = np.empty(nc, dtype=np.int64)
+    for c in range(nc):
+        best = -1.0
+        sigma[c] = group[c]
+        for r in range(group[c], group[c + 1]):
+            mass = b[r]
+            for e in range(indptr[r], indptr[r + 1]):
+                if layer[indices[e]] < layer[c]:
+                    mass += data[e]
+            if mass > best:
+                best = mass
+                sigma[c] = r
+    return sigma

@@ -314,22 +314,16 @@ def grid_transitions(shape: tuple[int, int], p_intended: float = 0.8, p_side: fl
     slot_key = np.array([sk + [sk[-1]] * (width - len(sk)) for sk in slot_keys])   # (4, width)
     slot_of = np.array([[slot_keys[a].index(int(kk)) for kk in keys[a]] for a in range(4)])
     bounce_slot = np.array([slot_keys[a].index(0) for a in range(4)])
-    i = np.repeat(np.arange(nx), ny)
-    j = np.tile(np.arange(ny), nx)
-    inside_x = {dx: (i + dx >= 0) & (i + dx < nx) for dx in (-1, 0, 1)}
-    inside_y = {dy: (j + dy >= 0) & (j + dy < ny) for dy in (-1, 0, 1)}
-    data = np.zeros((4, width, S))     # slot-major, so every update below is a contiguous pass
-    for a in range(4):                 # 4 actions x (at most 4) outcomes: vectorized over all states
-        for o in range(probs.size):
-            inside = inside_x[int(offsets[a, o, 0])] & inside_y[int(offsets[a, o, 1])]
-            data[a, slot_of[a, o]] += probs[o] * inside
-            data[a, bounce_slot[a]] += probs[o] * ~inside
-    rows = data.transpose(2, 0, 1).reshape(4 * S, width)
-    present = rows > 0
-    targets = np.arange(S).repeat(4)[:, None] + np.tile(slot_key, (S, 1))
-    indptr = np.concatenate([[0], np.cumsum(present.sum(axis=1))])
-    P = sp.csr_matrix((rows[present], targets[present], indptr),
-                      shape=(4 * S, S))
+    from ltlplan.mdp import _grid_kernels
+
+    offsets = np.ascontiguousarray(offsets)
+    args = (nx, ny, offsets, probs, slot_key, slot_of, bounce_slot)
+    empty = np.zeros(0, dtype=np.int64)
+    nnz = _grid_kernels.fill_transitions(*args, empty, empty, np.zeros(0))     # count, then fill
+    index = np.int32 if max(nnz, 4 * S) < 2**31 - 1 else np.int64             # scipy's choice
+    indptr, indices, data = np.empty(4 * S + 1, dtype=index), np.empty(nnz, dtype=index), np.empty(nnz)
+    _grid_kernels.fill_transitions(*args, indptr, indices, data)
+    P = sp.csr_matrix((data, indices, indptr), shape=(4 * S, S))
     P.has_sorted_indices = True
     return P
 
@@ -366,6 +360,13 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
             wx = np.clip(np.minimum(cx1, xmax) - np.maximum(cx0, xmin), 0.0, None)
             wy = np.clip(np.minimum(cy1, ymax) - np.maximum(cy0, ymin), 0.0, None)
             area = (wx[:, None] * wy[None, :]).ravel()
+        elif _on_grid_lines(geom, (ox, oy), (hx, hy)):
+            # Every edge on a grid line (a map's pixels at one cell per pixel): each cell is inside or its
+            # interior misses the polygon, and its centre, half a cell from every edge, says which.
+            shapely.prepare(geom)
+            inside = shapely.contains_xy(geom, np.repeat(cx0 + 0.5 * hx, cj.size),
+                                         np.tile(cy0 + 0.5 * hy, ci.size))
+            area = np.where(inside, hx * hy, 0.0)
         else:
             boxes = shapely.box(np.repeat(cx0, cj.size), np.tile(cy0, ci.size),
                                 np.repeat(cx1, cj.size), np.tile(cy1, ci.size))
@@ -375,8 +376,32 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
             area[inside] = hx * hy
             touch = ~inside & shapely.intersects(geom, boxes)
             if touch.any():
+                # Cells that only share boundary with the polygon (on a map's pixel grid, the cells along
+                # its edges) overlap it with area 0: no intersection to compute.
+                touch[touch] = ~shapely.touches(geom, boxes[touch])
+            if touch.any():
                 area[touch] = shapely.area(shapely.intersection(boxes[touch], geom))
         yield k, flat, area
+
+
+def _on_grid_lines(geom, origin, cell_size, tol: float = 1e-12) -> bool:
+    """Whether every edge of the polygon runs along a grid line: every edge is axis-parallel and every
+    vertex lies on a corner of the cell grid (within ``tol`` of a cell, relative). Then the overlap of a
+    cell with the polygon is the whole cell or has area at most ``tol`` of it, far below the labelling
+    tolerance of [spec §5]."""
+    rings = shapely.get_rings(shapely.get_parts(geom))
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    if xy.size == 0:
+        return False
+    same_ring = ring[1:] == ring[:-1]
+    step = np.diff(xy, axis=0)[same_ring]
+    if not np.all((step[:, 0] == 0.0) | (step[:, 1] == 0.0)):
+        return False
+    for axis in (0, 1):
+        t = (xy[:, axis] - origin[axis]) / cell_size[axis]
+        if not np.all(np.abs(t - np.rint(t)) <= tol * np.maximum(1.0, np.abs(t))):
+            return False
+    return True
 
 
 def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[float, float],

@@ -28,8 +28,10 @@ Soundness of ``method="vi"`` (the default), in short (docs/mdp.md has the long f
 
 Two numerical loops are compiled with numba in :mod:`ltlplan.mdp._solve_kernels`, which argues them: the
 Bellman products with the best choice per state, and the solve of a policy's chain one strongly connected
-component at a time (:func:`_solve_chain`; scipy numbers the components, SuperLU takes a chain whose
-components are large).
+component at a time (:func:`_solve_chain`; scipy numbers the components, SuperLU factorizes a component
+too large for dense elimination, alone). Policy iteration starts from the policy that follows the layers
+of a backward search toward the target (:func:`_policy_iteration`): any first policy gives the same
+fixpoint, so this changes only how many improvements it takes.
 
 The module is about 580 lines because the solve and its two certificates are one argument:
 the bounds are sound only for the policy the solve chose and the chain solver it used, and both
@@ -153,38 +155,65 @@ _DENSE_WORK = 5e7
 def _solve_chain(A_sig: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
     """Solve ``(I - A_σ) x = rhs`` for the chain ``A_σ`` (substochastic rows; ``rhs`` (n,) or (n, k)).
 
-    A policy's chain on the maybe-states is nearly acyclic (on grids its strongly connected components
-    have tens of states), so the system is block triangular in the order of its components and is solved
-    one component at a time (:func:`ltlplan.mdp._solve_kernels.chain_solve`), a direct solve like LU without
-    its ordering and factorization of the whole matrix. scipy numbers the components sinks first; the
-    kernel checks that order at every entry and, where it does not hold or the components are too large
-    to eliminate densely (``_DENSE_BLOCK``, ``_DENSE_WORK``), the system goes to SuperLU instead.
+    A policy's chain on the maybe-states is nearly acyclic (on grids most of its strongly connected
+    components have a few states), so the system is block triangular in the order of its components and is
+    solved one component at a time (:func:`ltlplan.mdp._solve_kernels.chain_solve_part`), a direct solve
+    like LU without its ordering and factorization of the whole matrix. scipy numbers the components sinks
+    first; the kernel checks that order at every entry. A component over ``_DENSE_BLOCK`` states (a policy
+    walking inside a large end component, on open floor) is solved alone by SuperLU, with what it refers to
+    outside already solved, and the kernel resumes after it; only where the order does not hold, or the dense
+    eliminations would cost more than ``_DENSE_WORK``, does the whole system go to SuperLU.
     """
     from ltlplan.mdp import _solve_kernels
 
     n = A_sig.shape[0]
     A_sig = sp.csr_matrix(A_sig)
-    columns = rhs.reshape(n, -1).astype(np.float64)
+    columns = np.ascontiguousarray(rhs.reshape(n, -1), dtype=np.float64)
     n_labels, label = csgraph.connected_components(A_sig, directed=True, connection="strong")
     sizes = np.bincount(label).astype(np.float64)
+    small = sizes[(sizes > 1) & (sizes <= _DENSE_BLOCK)]
     status = 1
-    if sizes.max(initial=0.0) <= _DENSE_BLOCK and float(np.sum(sizes[sizes > 1] ** 3)) / 3 <= _DENSE_WORK:
-        work = float(A_sig.nnz + columns.size) + float(np.sum(sizes[sizes > 1] ** 3)) / 3
-        x, status = _solve_kernels.chain_solve.run(work, A_sig.indptr, A_sig.indices, A_sig.data, columns,
-                                                   label, n_labels, _DENSE_BLOCK)
+    if float(np.sum(small ** 3)) / 3 <= _DENSE_WORK:
+        start, members = _solve_kernels.chain_order(label, n_labels)
+        x = np.zeros_like(columns)
+        c = 0
+        # The kernel's steps: every entry and right-hand side once, and the dense eliminations.
+        work = float(A_sig.nnz + columns.size) + float(np.sum(small ** 3)) / 3
+        while True:
+            status, c = _solve_kernels.chain_solve_part.run(work, A_sig.indptr, A_sig.indices, A_sig.data,
+                                                            columns, label, start, members, x, c,
+                                                            _DENSE_BLOCK)
+            if status != 3:
+                break
+            block = members[start[c]:start[c + 1]]
+            rows = A_sig[block]
+            inside = label[rows.indices] == c
+            if np.any(label[rows.indices[~inside]] > c):
+                status = 1                          # an entry to an unsolved component: order broken
+                break
+            outside = rows.copy()
+            outside.data = np.where(inside, 0.0, outside.data)
+            local = rows[:, block]
+            x[block] = _lu_solve(sp.identity(block.size, format="csr") - local,
+                                 columns[block] + outside @ x)
+            c += 1
     if status == 1:
-        M = (sp.identity(n, format="csr") - A_sig).tocsc()
-        try:
-            lu = sla.splu(M, permc_spec="COLAMD")
-        except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
-            raise _SingularError(str(exc)) from None
-        x = lu.solve(columns)
+        x = _lu_solve(sp.identity(n, format="csr") - A_sig, columns)
     elif status == 2:
         raise _SingularError("a pivot of the chain's system is 0")
     x = x.reshape(rhs.shape)
     if not np.all(np.isfinite(x)):
         raise _SingularError("non-finite solution")
     return x
+
+
+def _lu_solve(M: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """SuperLU's solution of ``M x = rhs``; an exactly singular factor is a :class:`_SingularError`."""
+    try:
+        lu = sla.splu(sp.csc_matrix(M), permc_spec="COLAMD")
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+        raise _SingularError(str(exc)) from None
+    return lu.solve(rhs)
 
 
 def _upstream(A_sig: sp.csr_matrix, seeds: np.ndarray) -> np.ndarray:
@@ -199,9 +228,16 @@ def _upstream(A_sig: sp.csr_matrix, seeds: np.ndarray) -> np.ndarray:
 
 
 def _policy_iteration(q: Quotient, sigma: np.ndarray | None = None, max_iter: int = 1000):
-    """Policy iteration for the values on the quotient; every policy there is proper (no end components)."""
+    """Policy iteration for the values on the quotient; every policy there is proper (no end components).
+
+    Without a first policy, it starts from the one that moves toward the target by the layers of a backward
+    search (:func:`ltlplan.mdp._solve_kernels.layered_policy`): through a long narrow passage (a maze with
+    corridors two cells wide), starting from the best one-step choices took hundreds of improvements, each
+    moving the values a few cells further along the passage."""
     if sigma is None:
-        _, sigma = _group_argmax(q.b, q.group)
+        from ltlplan.mdp import _solve_kernels
+
+        sigma = _solve_kernels.layered_policy(q.A.indptr, q.A.indices, q.A.data, q.b, q.group)
     return _improve(q.A, q.b, q.group, sigma, clip=True, max_iter=max_iter)
 
 
@@ -252,7 +288,8 @@ def _max_steps_bound(q: Quotient, tight: np.ndarray, sigma: np.ndarray, max_iter
 def _lift_policy(st: Structure, sub: SubMDP, q: Quotient, sigma: np.ndarray, mec: np.ndarray,
                  internal: np.ndarray) -> np.ndarray:
     """Global row chosen at every maybe-state: the quotient's choice; inside a MEC, an internal row that
-    moves toward the member owning the exit choice (breadth-first ranking), so the lifted chain is proper."""
+    moves toward the member owning the exit choice (breadth-first ranking,
+    :func:`ltlplan.mdp._solve_kernels.walk_rows`), so the lifted chain is proper."""
     n = sub.states.size
     chosen_sub = q.rows[sigma]                      # sub-row per class
     exit_local = sub.row_local[chosen_sub]
@@ -260,24 +297,15 @@ def _lift_policy(st: Structure, sub: SubMDP, q: Quotient, sigma: np.ndarray, mec
     rows[exit_local] = sub.rows[chosen_sub]
     rest = np.flatnonzero((mec >= 0) & (rows < 0))
     if rest.size:
-        # Backward search inside the MECs' internal choices from the exit members.
+        # Backward search inside the MECs' internal choices from the exit members (compiled): each remaining
+        # member gets an internal row with an entry into a member found before it.
+        from ltlplan.mdp import _solve_kernels
+
         A = sub.A
-        entry_row = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        live = internal[entry_row]
-        src = sub.row_local[entry_row[live]]
-        dst = A.indices[live]
-        seeds = exit_local[mec[exit_local] >= 0]
-        G = sp.csr_matrix((np.ones(src.size + seeds.size),
-                           (np.concatenate([dst, np.full(seeds.size, n)]), np.concatenate([src, seeds]))),
-                          shape=(n + 1, n + 1))
-        _, pred = csgraph.breadth_first_order(G, n, directed=True, return_predecessors=True)
-        # For each remaining member, an internal row with an entry into its BFS predecessor.
-        hit = live & (A.indices == pred[sub.row_local[entry_row]])
-        hit_rows = entry_row[hit]
-        owner = sub.row_local[hit_rows]
-        first_owner, first = np.unique(owner, return_index=True)
-        pick = np.full(n, -1, dtype=np.int64)
-        pick[first_owner] = hit_rows[first]
+        seeds = exit_local[mec[exit_local] >= 0].astype(np.int64)
+        pick = _solve_kernels.walk_rows(A.indptr, A.indices, sub.row_local, internal, seeds, n)
+        if np.any(pick[rest] < 0):
+            raise RuntimeError("a MEC member cannot walk to its exit")  # a bug, never a user error
         rows[rest] = sub.rows[pick[rest]]
     return rows
 
@@ -295,13 +323,10 @@ def _policy_lower(st: Structure, sub: SubMDP, rows: np.ndarray) -> np.ndarray:
     A_sig = sub.A[sub_row]
     b_sig = sub.b[sub_row]
     # Properness of the lifted chain: every maybe-state must reach the outside (mass leaving the states).
-    leaks = sub.exits[sub_row]
-    G = sp.csr_matrix(A_sig.T)
-    G = sp.vstack([G, sp.csr_matrix((np.ones(int(leaks.sum())), (np.zeros(int(leaks.sum()), dtype=np.int64),
-                                                                 np.flatnonzero(leaks))), shape=(1, n))])
-    G = sp.hstack([G, sp.csr_matrix((n + 1, 1))]).tocsr()
-    order = csgraph.breadth_first_order(G, n, directed=True, return_predecessors=False)
-    if order.size != n + 1:
+    from ltlplan.mdp import _solve_kernels
+
+    leaks = np.ascontiguousarray(sub.exits[sub_row], dtype=np.bool_)
+    if _solve_kernels.reach_count(A_sig.indptr, A_sig.indices, leaks) != n:
         raise RuntimeError("the lifted policy is not proper")  # a bug, never a user error
     xw = _solve_chain(A_sig, np.column_stack([b_sig, np.ones(n)]))
     x, w = np.clip(xw[:, 0], 0.0, 1.0), np.maximum(xw[:, 1], 1.0)
