@@ -10,7 +10,9 @@ of obstacles; the run is certified (the joint product is searched exactly) and e
     python benchmarks/team.py --radius2 0.1 --radius3 0.22 --seed 2
 
 Wall-clock seconds are per stage (roadmaps, product, search) and include the compiled kernels' warm-up
-only in the first run of a process (a warm-up plan of 2 × 40 samples runs first). A third row is the
+only in the first run of a process (a warm-up plan of 2 × 40 samples runs first); each column is the
+least over ``--repeats`` runs (default 3; the 3 × 60 configuration one fewer), the machine's timings
+varying by tens of per cent from run to run. A third row is the
 reference of the issue's target, measured in the same run: one robot on ``fig1`` with the report's formula
 and about as many product edges as the 2 × 300 team (m = edges / 40, fig1's product edges per sample at
 r = sqrt(17 μ(D) / (π m)), as in ``benchmarks/scale.py``); "µs per edge" is (product + search) seconds
@@ -243,6 +245,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--guided", action="store_true", help="guided against uniform on the depot instead")
     parser.add_argument("--guided-samples", type=int, nargs="+", default=[500, 1000, 2000])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3], help="seeds (--guided)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="runs of each exact configuration, the least time of each column kept (3 × 60: "
+                        "one fewer)")
     args = parser.parse_args(argv)
     if args.guided:
         print(guided_table(args.robots[0], args.guided_samples, args.seeds, args.radius_depot))
@@ -258,9 +263,16 @@ def main(argv: list[str] | None = None) -> int:
         print(scalable_table(found))
         return 0
     run(2, 40, 0.3, args.seed, args.separation)   # warm-up: numba loads its cached kernels here
-    rows = [run(2, 300, args.radius2, args.seed, args.separation),
-            run(3, 60, args.radius3, args.seed, args.separation)]
-    rows.append(single_reference(rows[0]["edges"], args.seed))
+
+    def least(runs: list[dict]) -> dict:
+        """The first run with each time column replaced by its minimum over the runs."""
+        return {**runs[0], **{k: min(r[k] for r in runs) for k in runs[0] if k.startswith("t_") or
+                              k == "seconds"}}
+
+    pair = least([run(2, 300, args.radius2, args.seed, args.separation) for _ in range(args.repeats)])
+    rows = [pair, least([run(3, 60, args.radius3, args.seed, args.separation)
+                         for _ in range(max(1, args.repeats - 1))]),
+            least([single_reference(pair["edges"], args.seed) for _ in range(args.repeats)])]
     print("| robots × samples | r | found | certified | cost | product states | product edges | roadmaps s "
           "| product s | search s | total s | µs per edge |")
     print("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
