@@ -9,7 +9,8 @@ as plain Python. :func:`kernel` therefore wraps each loop in a :class:`Kernel`: 
 whose arrays hold at most :data:`SMALL` elements together (or with a caller's bound on the loop's steps
 at most that), it runs the Python function itself, and numba is never imported; called with more, it
 compiles (after the first run: loads from numba's cache) and runs the machine code, as does every call
-after numba has been loaded in the process.
+after numba has been loaded in the process or after the process has spent :data:`PYTHON_BUDGET` seconds
+in kernels run as Python (many small calls add up).
 
 Why the two give the same result: they are the same source. numba compiles it without ``fastmath``, so
 every floating-point operation is the IEEE operation Python performs, in the same order; integers are
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+import time
 import types
 from collections.abc import Callable
 from typing import Any
@@ -40,6 +42,13 @@ import numpy as np
 #: A step costs about 0.5 µs in CPython against numba's fixed ~0.5 s (import, set-up, loading from its
 #: cache): at this size the Python run takes about a tenth of a second.
 SMALL = 200_000
+
+#: Seconds of kernels run as Python after which the process runs every later call compiled. A job of many
+#: small calls (a lasso search's many Dijkstra searches, rounds of a sweep) would otherwise pay more in
+#: Python than numba's fixed cost; a small job spends well under this.
+PYTHON_BUDGET = 0.3
+
+_python_seconds = [0.0]  # spent so far in this process by kernels run as Python (read by python_pays)
 
 #: Once numba is loaded in this process (by a large call, or by anything else), every call runs compiled:
 #: the fixed cost is paid, and compiled code is the faster at every size (a sweep's many small runs in one
@@ -55,8 +64,19 @@ def load_compiler() -> None:
 
 
 def python_pays(work: float) -> bool:
-    """Whether a loop of about ``work`` elementary steps runs as Python in this process."""
-    return work <= SMALL and not (COMPILED_ONCE_LOADED and "numba" in sys.modules)
+    """Whether a loop of about ``work`` elementary steps runs as Python in this process: it is small, the
+    process has not yet spent :data:`PYTHON_BUDGET` in Python-run kernels, and numba is not loaded."""
+    return (work <= SMALL and _python_seconds[0] < PYTHON_BUDGET
+            and not (COMPILED_ONCE_LOADED and "numba" in sys.modules))
+
+
+def _timed(function: Callable[..., Any], args: tuple[Any, ...]) -> Any:
+    """``function(*args)``, its seconds added to what Python-run kernels have spent in this process."""
+    start = time.perf_counter()
+    try:
+        return function(*args)
+    finally:
+        _python_seconds[0] += time.perf_counter() - start
 
 
 class Kernel:
@@ -94,12 +114,12 @@ class Kernel:
         return python_pays(sum(a.size for a in args if isinstance(a, np.ndarray)))
 
     def __call__(self, *args: Any) -> Any:
-        return (self.python if self.small(args) else self.compiled)(*args)
+        return _timed(self.python, args) if self.small(args) else self.compiled(*args)
 
     def run(self, work: float, *args: Any) -> Any:
         """Call the loop, as Python if :func:`python_pays` for ``work`` (the caller's bound on its
         elementary steps, for a loop that does much more than one step per array element)."""
-        return (self.python if python_pays(work) else self.compiled)(*args)
+        return _timed(self.python, args) if python_pays(work) else self.compiled(*args)
 
     @property
     def python(self) -> Callable[..., Any]:

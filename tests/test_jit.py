@@ -35,12 +35,14 @@ def both_ways(monkeypatch: pytest.MonkeyPatch, run):
         with monkeypatch.context() as m:
             m.setattr(_jit, "SMALL", small)
             m.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+            m.setattr(_jit, "PYTHON_BUDGET", float("inf"))
             out[mode] = run()
     return out["python"], out["compiled"]
 
 
 def test_a_kernel_runs_as_python_on_small_arguments_and_compiled_on_large_ones(monkeypatch):
     monkeypatch.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+    monkeypatch.setattr(_jit, "_python_seconds", [0.0])
     k = _jit.Kernel(lambda x: x)
     assert k.small((np.zeros(_jit.SMALL),)) and not k.small((np.zeros(_jit.SMALL + 1),))
     calls = []
@@ -53,6 +55,10 @@ def test_a_kernel_runs_as_python_on_small_arguments_and_compiled_on_large_ones(m
     monkeypatch.setattr(_jit, "COMPILED_ONCE_LOADED", True)
     monkeypatch.setitem(sys.modules, "numba", sys.modules.get("numba", object()))
     k(np.zeros(3))  # numba loaded: compiled whatever the size
+    assert calls[-1] == "nb"
+    monkeypatch.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+    monkeypatch.setattr(_jit, "_python_seconds", [_jit.PYTHON_BUDGET])
+    k(np.zeros(3))  # the process has spent its Python budget: compiled from now on
     assert calls[-1] == "nb"
 
 

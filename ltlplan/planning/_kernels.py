@@ -392,7 +392,7 @@ def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, so
     """
     args = (indptr, indices, data, sources, start, limit, want_pred)
     if _search_plain.small(args):  # plain Python, without the hint
-        return _search_plain.python(*args)
+        return _search_plain(*args)
     return _pick_search()(*args)
 
 
@@ -408,7 +408,7 @@ def guided_shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndar
     entry e as ``data[at_pos[e]]``."""
     args = (indptr, indices, data, at_pos, sources, start, limit, potential, key_limit, want_pred, target)
     if _guided_plain.small(args):  # plain Python, without the hint
-        return _guided_plain.python(*args)
+        return _guided_plain(*args)
     return _pick_guided()(*args)
 
 

@@ -703,6 +703,7 @@ def test_the_compiled_passes_build_the_array_codes_product(robots, separation, w
     initial = np.sort(moves[0, automaton.initial, :succ[0, automaton.initial]].astype(np.int64))
     monkeypatch.setattr(_jit, "SMALL", 10**18 if mode == "python" else 0)
     monkeypatch.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+    monkeypatch.setattr(_jit, "PYTHON_BUDGET", float("inf"))
     ours = joint._points_product(graphs, Q, radix, strides, moves, succ, pairs, separation**2, initial,
                                  with_max, 1.0)
     assert ours is not None
