@@ -201,8 +201,10 @@ def _interrupts_recorded(record: list[int], over: Callable[[], bool] = lambda: F
     the KeyboardInterrupt; the record still makes the run end as interrupted, with nothing written. Python
     cannot raise an exception out of a destructor (llvmlite's ``ObjectRef.__del__`` runs by the thousand
     while numba loads code) or out of ``sys.unraisablehook``: raised there, it is printed as "Exception
-    ignored in ..." and lost. So a signal that arrives inside one of them raises nothing and is delivered
-    again a moment later (:func:`_deliver_later`), and one lost anyway (a callback of a compiled library)
+    ignored in ..." and lost; and raised inside numba or llvmlite while they load machine code (the compiled
+    loops load on their first large call, :mod:`ltlplan._jit`, so mid-run) it can leave LLVM's state
+    broken and crash the process at exit. So a signal that arrives inside one of them raises nothing and
+    is delivered again a moment later (:func:`_deliver_later`), and one lost anyway (a callback of a compiled library)
     is printed by nobody and delivered again the same way: the run stops within milliseconds, in one line.
     """
     pending: list[threading.Timer] = []
@@ -237,10 +239,17 @@ def _interrupts_recorded(record: list[int], over: Callable[[], bool] = lambda: F
         sys.unraisablehook = previous_hook
 
 
+# Packages whose code must not be left half-way by an exception: numba and llvmlite load machine code
+# into LLVM's state (a KeyboardInterrupt there can leave it broken and crash the process at exit).
+_UNINTERRUPTIBLE = tuple(os.sep + name + os.sep for name in ("numba", "llvmlite"))
+
+
 def _cannot_raise_in(frame: FrameType | None, hook: CodeType) -> bool:
-    """Whether the interrupted code is a destructor or the unraisable hook (or is called by one)."""
+    """Whether the interrupted code is a destructor or the unraisable hook (or is called by one), or runs
+    inside numba or llvmlite (which load the compiled loops on first use, :mod:`ltlplan._jit`)."""
     while frame is not None:
-        if frame.f_code.co_name == "__del__" or frame.f_code is hook:
+        code = frame.f_code
+        if code.co_name == "__del__" or code is hook or any(p in code.co_filename for p in _UNINTERRUPTIBLE):
             return True
         frame = frame.f_back
     return False
