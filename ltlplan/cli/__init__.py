@@ -205,8 +205,8 @@ def _interrupts_recorded(record: list[int], over: Callable[[], bool] = lambda: F
     loops load on their first large call, :mod:`ltlplan._jit`, so mid-run) it can leave LLVM's state
     broken and crash the process at exit. So a signal that arrives inside one of them raises nothing and
     is delivered again a moment later (:func:`_deliver_later`), and one lost anyway (a callback of a
-    compiled library) is printed by nobody and delivered again the same way: the run stops within
-    milliseconds, in one line.
+    compiled library) is printed by nobody and delivered again the same way: the run stops as soon as it
+    is out of them, in one line.
     """
     pending: list[threading.Timer] = []
 
