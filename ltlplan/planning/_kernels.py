@@ -268,6 +268,9 @@ def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch): 
     return dist, pred
 
 
+# _guided with a zero potential is _search, but reading the potential at every relaxation costs: on fig1's
+# product at m = 300,000 (12 million edges) it gave the same distances in 0.153 s against _search's 0.142 s,
+# so the plain search, the one most calls make, keeps its own loop.
 @kernel(inline=True)
 def _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key_limit, want_pred, target,
             prefetch):  # pragma: no cover - compiled
