@@ -138,3 +138,20 @@ def test_json_numbers_are_the_same_both_ways(monkeypatch):
     values = values[: len(values) // 7 * 7].reshape(-1, 7)
     py, nb = both_ways(monkeypatch, lambda: "".join(_number_rows(values, "  ")))
     assert py == nb
+
+
+def test_a_loop_over_a_grid_given_by_its_shape_runs_compiled_when_the_grid_is_large(monkeypatch):
+    """fill_transitions reads the grid's shape as two numbers, not arrays: the caller's bound on its
+    steps, not its arguments' sizes, must send a large grid to the compiled variant."""
+    from ltlplan.mdp import _grid_kernels
+    from ltlplan.mdp.grid import grid_transitions
+
+    monkeypatch.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+    monkeypatch.setattr(_jit, "_python_seconds", [0.0])
+    kernel = _grid_kernels.fill_transitions
+    ran = []
+    monkeypatch.setattr(kernel, "_python", lambda *args: ran.append("python") or kernel.compiled(*args))
+    small = grid_transitions((20, 20))
+    assert ran == ["python", "python"]
+    big = grid_transitions((300, 300))
+    assert ran == ["python", "python"] and big.shape == (4 * 90_000, 90_000) and small.nnz > 0

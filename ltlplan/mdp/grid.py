@@ -319,10 +319,12 @@ def grid_transitions(shape: tuple[int, int], p_intended: float = 0.8, p_side: fl
     offsets = np.ascontiguousarray(offsets)
     args = (nx, ny, offsets, probs, slot_key, slot_of, bounce_slot)
     empty = np.zeros(0, dtype=np.int64)
-    nnz = _grid_kernels.fill_transitions(*args, empty, empty, np.zeros(0))     # count, then fill
+    # The loop visits every cell, action and slot whatever its arrays' sizes: its steps, for ltlplan._jit.
+    work = 4.0 * S * (width + probs.size)
+    nnz = _grid_kernels.fill_transitions.run(work, *args, empty, empty, np.zeros(0))     # count, then fill
     index = np.int32 if max(nnz, 4 * S) < 2**31 - 1 else np.int64             # scipy's choice
     indptr, indices, data = np.empty(4 * S + 1, dtype=index), np.empty(nnz, dtype=index), np.empty(nnz)
-    _grid_kernels.fill_transitions(*args, indptr, indices, data)
+    _grid_kernels.fill_transitions.run(work, *args, indptr, indices, data)
     P = sp.csr_matrix((data, indices, indptr), shape=(4 * S, S))
     P.has_sorted_indices = True
     return P
