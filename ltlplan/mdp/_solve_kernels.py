@@ -181,6 +181,30 @@ def group_best(indptr, indices, data, b, group, x, sigma):  # pragma: no cover -
     return best, arg, current
 
 
+@kernel(inline=True)
+def _reverse(indptr, indices, n, kept):  # pragma: no cover - compiled
+    """The rows with an entry into each of the n columns, in increasing row order, by a counting sort:
+    (start (n + 1,), rows) with column t's rows ``rows[start[t]:start[t + 1]]``; only the rows r with
+    ``kept[r]`` when ``kept`` is not empty. The reverse graph of the backward searches below."""
+    every = kept.size == 0
+    start = np.zeros(n + 1, dtype=np.int64)
+    for r in range(indptr.size - 1):
+        if every or kept[r]:
+            for e in range(indptr[r], indptr[r + 1]):
+                start[indices[e] + 1] += 1
+    for t in range(n):
+        start[t + 1] += start[t]
+    rows = np.empty(start[n], dtype=np.int64)
+    fill = start[:-1].copy()
+    for r in range(indptr.size - 1):
+        if every or kept[r]:
+            for e in range(indptr[r], indptr[r + 1]):
+                t = indices[e]
+                rows[fill[t]] = r
+                fill[t] += 1
+    return start, rows
+
+
 @kernel
 def walk_rows(indptr, indices, row_local, internal, seeds, n):  # pragma: no cover - compiled
     """For every state that a backward breadth-first search from ``seeds`` reaches over internal rows: the
@@ -192,22 +216,7 @@ def walk_rows(indptr, indices, row_local, internal, seeds, n):  # pragma: no cov
     probability one step closer (in the search's distance) to a seed: the walk of
     :func:`ltlplan.mdp.reachability._lift_policy`, which reaches a seed almost surely.
     """
-    m = row_local.size
-    count = np.zeros(n + 1, dtype=np.int64)            # reverse graph of the internal rows' entries
-    for r in range(m):
-        if internal[r]:
-            for e in range(indptr[r], indptr[r + 1]):
-                count[indices[e] + 1] += 1
-    for t in range(n):
-        count[t + 1] += count[t]
-    rev = np.empty(count[n], dtype=np.int64)
-    fill = count[:-1].copy()
-    for r in range(m):
-        if internal[r]:
-            for e in range(indptr[r], indptr[r + 1]):
-                t = indices[e]
-                rev[fill[t]] = r
-                fill[t] += 1
+    count, rev = _reverse(indptr, indices, n, internal)  # reverse graph of the internal rows' entries
     pick = np.full(n, -1, dtype=np.int64)
     found = np.zeros(n, dtype=np.bool_)
     queue = np.empty(n, dtype=np.int64)
@@ -236,19 +245,7 @@ def reach_count(indptr, indices, seeds):  # pragma: no cover - compiled
     """Number of states of the chain (CSR rows ``indptr``, ``indices``; n = ``seeds.size``) that reach a
     state with ``seeds`` True along its entries, the seeds included: a backward breadth-first search."""
     n = seeds.size
-    count = np.zeros(n + 1, dtype=np.int64)
-    for s in range(n):
-        for e in range(indptr[s], indptr[s + 1]):
-            count[indices[e] + 1] += 1
-    for t in range(n):
-        count[t + 1] += count[t]
-    rev = np.empty(count[n], dtype=np.int64)
-    fill = count[:-1].copy()
-    for s in range(n):
-        for e in range(indptr[s], indptr[s + 1]):
-            t = indices[e]
-            rev[fill[t]] = s
-            fill[t] += 1
+    count, rev = _reverse(indptr, indices, n, np.zeros(0, dtype=np.bool_))
     found = seeds.copy()
     queue = np.flatnonzero(seeds)
     queue = np.concatenate((queue, np.empty(n - queue.size, dtype=queue.dtype)))
@@ -277,19 +274,7 @@ def layered_policy(indptr, indices, data, b, group):  # pragma: no cover - compi
     for c in range(nc):
         for r in range(group[c], group[c + 1]):
             owner[r] = c
-    count = np.zeros(nc + 1, dtype=np.int64)
-    for r in range(m):
-        for e in range(indptr[r], indptr[r + 1]):
-            count[indices[e] + 1] += 1
-    for t in range(nc):
-        count[t + 1] += count[t]
-    rev = np.empty(count[nc], dtype=np.int64)
-    fill = count[:-1].copy()
-    for r in range(m):
-        for e in range(indptr[r], indptr[r + 1]):
-            t = indices[e]
-            rev[fill[t]] = r
-            fill[t] += 1
+    count, rev = _reverse(indptr, indices, nc, np.zeros(0, dtype=np.bool_))
     unset = np.iinfo(np.int64).max
     layer = np.full(nc, unset, dtype=np.int64)
     queue = np.empty(nc, dtype=np.int64)
