@@ -11,6 +11,37 @@ import os
 import subprocess
 import sys
 
+#: One roadmap plan (scenario, m, seed, formula from argv; r for about 17 neighbours per vertex) timed stage
+#: by stage in the child process, as one JSON line: the pipeline of ``scale.py`` and ``map_family.py``.
+PLAN_CHILD = r"""
+import json, math, resource, sys, time
+from ltlplan.world.scenario import load_scenario
+from ltlplan.automata import buchi_automaton
+from ltlplan.planning.product import build_product
+from ltlplan.planning.search import cheapest_lasso
+from ltlplan.roadmap.prm import build_roadmap
+scenario, m, seed, formula = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+t_load = time.perf_counter()
+region_map = load_scenario(scenario)
+area = math.prod(float(hi - lo) for lo, hi in region_map.bounds)
+radius = math.sqrt(17.0 * area / (math.pi * m))
+t0 = time.perf_counter()
+ts = build_roadmap(region_map, m, radius, seed=seed)
+t1 = time.perf_counter()
+automaton = buchi_automaton(formula, ts.propositions)
+t2 = time.perf_counter()
+product = build_product(ts, automaton)
+t3 = time.perf_counter()
+lasso = cheapest_lasso(product)
+t4 = time.perf_counter()
+print(json.dumps({"edges": int(len(ts.edges)), "product_states": product.num_states,
+                  "product_edges": product.num_edges, "load": t0 - t_load, "roadmap": t1 - t0,
+                  "automaton": t2 - t1, "product": t3 - t2, "search": t4 - t3, "total": t4 - t_load,
+                  "cost": float(lasso.cost), "optimal": bool(lasso.optimal), "found": bool(lasso.found),
+                  "evaluated": lasso.stats["evaluated"], "group_bounds": lasso.stats["group_bounds"],
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
 
 def run_child(child: str, args: list[str], code: str | None = None) -> dict:
     """Run the Python source ``child`` with ``args`` in a fresh interpreter and return its last JSON line.

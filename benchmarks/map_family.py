@@ -59,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-from _fresh import emit, run_child  # benchmarks/_fresh.py, beside this script
+from _fresh import PLAN_CHILD, emit, run_child  # benchmarks/_fresh.py, beside this script
 
 REPORT = "G(!obstacle & F goal1 & F goal2 & F goal3)"
 KINDS = ("report", "visit", "sequenced-visit", "patrol")
@@ -67,35 +67,6 @@ X0 = (0.02, 0.02)
 _INNER = shapely.box(0.02, 0.02, 0.98, 0.98)
 _ATTEMPTS = 4000
 
-_CHILD = r"""
-import json, math, resource, sys, time
-t_start = time.perf_counter()
-from ltlplan.world.scenario import load_scenario
-from ltlplan.automata import buchi_automaton
-from ltlplan.planning.product import build_product
-from ltlplan.planning.search import cheapest_lasso
-from ltlplan.roadmap.prm import build_roadmap
-scenario, m, seed, formula = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-t_load = time.perf_counter()
-region_map = load_scenario(scenario)
-area = math.prod(float(hi - lo) for lo, hi in region_map.bounds)
-radius = math.sqrt(17.0 * area / (math.pi * m))
-t0 = time.perf_counter()
-ts = build_roadmap(region_map, m, radius, seed=seed)
-t1 = time.perf_counter()
-automaton = buchi_automaton(formula, ts.propositions)
-t2 = time.perf_counter()
-product = build_product(ts, automaton)
-t3 = time.perf_counter()
-lasso = cheapest_lasso(product)
-t4 = time.perf_counter()
-print(json.dumps({"edges": int(len(ts.edges)), "product_states": product.num_states,
-                  "product_edges": product.num_edges, "load": t0 - t_load, "roadmap": t1 - t0,
-                  "automaton": t2 - t1, "product": t3 - t2, "search": t4 - t3, "total": t4 - t_load,
-                  "cost": float(lasso.cost), "optimal": bool(lasso.optimal), "found": bool(lasso.found),
-                  "evaluated": lasso.stats["evaluated"],
-                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-"""
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -204,7 +175,7 @@ _COLUMNS = ("load", "roadmap", "automaton", "product", "search", "total", "peak_
 def measure(path: str, m: int, seed: int, formula: str, code: str | None, repeats: int) -> dict:
     """The minimum of each timing and of the peak memory over ``repeats`` fresh runs; the rest from the
     first; ``same_cost`` whether every run found the same cost."""
-    runs = [run_child(_CHILD, [path, str(m), str(seed), formula], code) for _ in range(max(1, repeats))]
+    runs = [run_child(PLAN_CHILD, [path, str(m), str(seed), formula], code) for _ in range(max(1, repeats))]
     row = dict(runs[0])
     for key in _COLUMNS:
         row[key] = min(r[key] for r in runs)

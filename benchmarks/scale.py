@@ -22,43 +22,17 @@ import argparse
 import sys
 from pathlib import Path
 
-from _fresh import emit, run_child  # benchmarks/_fresh.py, beside this script
+from _fresh import PLAN_CHILD, emit, run_child  # benchmarks/_fresh.py, beside this script
 
 FORMULA = "G(!obstacle & F goal1 & F goal2 & F goal3)"
 ROOT = Path(__file__).resolve().parent.parent
 MAPS = {"fig1": "fig1", "many_goals": str(ROOT / "ltlplan/experiments/data/many_goals.yaml")}
 
-_CHILD = r"""
-import json, math, resource, sys, time
-from ltlplan.world.scenario import load_scenario
-from ltlplan.automata import buchi_automaton
-from ltlplan.planning.product import build_product
-from ltlplan.planning.search import cheapest_lasso
-from ltlplan.roadmap.prm import build_roadmap
-scenario, m, seed, formula = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-region_map = load_scenario(scenario)
-area = math.prod(float(hi - lo) for lo, hi in region_map.bounds)
-radius = math.sqrt(17.0 * area / (math.pi * m))
-t0 = time.perf_counter()
-ts = build_roadmap(region_map, m, radius, seed=seed)
-t1 = time.perf_counter()
-automaton = buchi_automaton(formula, ts.propositions)
-t2 = time.perf_counter()
-product = build_product(ts, automaton)
-t3 = time.perf_counter()
-lasso = cheapest_lasso(product)
-t4 = time.perf_counter()
-print(json.dumps({"edges": int(len(ts.edges)), "product_states": product.num_states,
-                  "product_edges": product.num_edges, "roadmap": t1 - t0, "product": t3 - t2,
-                  "search": t4 - t3, "cost": float(lasso.cost), "optimal": bool(lasso.optimal),
-                  "evaluated": lasso.stats["evaluated"], "group_bounds": lasso.stats["group_bounds"],
-                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-"""
 
 
 def run_one(scenario: str, m: int, seed: int, formula: str, code: str | None) -> dict:
     """One configuration in a fresh process (so that its peak memory is its own)."""
-    return run_child(_CHILD, [scenario, str(m), str(seed), formula], code)
+    return run_child(PLAN_CHILD, [scenario, str(m), str(seed), formula], code)
 
 
 def measure(scenario: str, m: int, seed: int, formula: str, code: str | None, repeats: int) -> dict:
