@@ -108,13 +108,17 @@ class Kernel:
         self._compiled: Callable[..., Any] | None = None
 
     @staticmethod
-    def small(args: tuple[Any, ...]) -> bool:
-        """Whether a call with these arguments runs as Python (:func:`python_pays` for the number of
-        elements of their arrays)."""
-        return python_pays(sum(a.size for a in args if isinstance(a, np.ndarray)))
+    def elements(args: tuple[Any, ...]) -> int:
+        """The elements of the arrays among ``args``: a loop's steps when it does about one per element."""
+        return sum(a.size for a in args if isinstance(a, np.ndarray))
+
+    @classmethod
+    def small(cls, args: tuple[Any, ...]) -> bool:
+        """Whether a call with these arguments runs as Python (:func:`python_pays` for their elements)."""
+        return python_pays(cls.elements(args))
 
     def __call__(self, *args: Any) -> Any:
-        return _timed(self.python, args) if self.small(args) else self.compiled(*args)
+        return self.run(self.elements(args), *args)
 
     def run(self, work: float, *args: Any) -> Any:
         """Call the loop, as Python if :func:`python_pays` for ``work`` (the caller's bound on its
