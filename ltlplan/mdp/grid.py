@@ -365,10 +365,8 @@ def _cell_overlaps(region_map: RegionMap, shape, cell_size, origin):
         elif _on_grid_lines(geom, (ox, oy), (hx, hy)):
             # Every edge on a grid line (a map's pixels at one cell per pixel): each cell is inside or its
             # interior misses the polygon, and its centre, half a cell from every edge, says which.
-            shapely.prepare(geom)
-            inside = shapely.contains_xy(geom, np.repeat(cx0 + 0.5 * hx, cj.size),
-                                         np.tile(cy0 + 0.5 * hy, ci.size))
-            area = np.where(inside, hx * hy, 0.0)
+            inside = _centres_inside(geom, (ox, oy), (hx, hy), (i0, i1), (j0, j1))
+            area = np.where(inside.ravel(), hx * hy, 0.0)
         else:
             boxes = shapely.box(np.repeat(cx0, cj.size), np.tile(cy0, ci.size),
                                 np.repeat(cx1, cj.size), np.tile(cy1, ci.size))
@@ -404,6 +402,41 @@ def _on_grid_lines(geom, origin, cell_size, tol: float = 1e-12) -> bool:
         if not np.all(np.abs(t - np.rint(t)) <= tol * np.maximum(1.0, np.abs(t))):
             return False
     return True
+
+
+def _centres_inside(geom, origin, cell_size, rows: tuple[int, int], cols: tuple[int, int]) -> np.ndarray:
+    """(i1 − i0, j1 − j0) bool: whether the centre of cell (i, j) lies in ``geom``, a polygon whose edges all
+    run along grid lines (:func:`_on_grid_lines`), for the cells i0 ≤ i < i1, j0 ≤ j < j1.
+
+    By the even-odd rule: a point off the boundary of a valid (multi)polygon, shells and holes alike, is
+    inside when a ray from it crosses the boundary an odd number of times. The ray goes from the centre of
+    cell (i, j), at height j + ½ in cell units, towards −x: it crosses a vertical edge at grid line e from
+    row lo to hi exactly when e ≤ i and lo ≤ j < hi (no vertex on it: centres are half a cell off every
+    grid line, horizontal edges never cross it). Each edge flips the parity of a quadrant of cells; the
+    flips are summed as a 2-D difference array, O(cells + edges) where a point-in-polygon test per centre
+    walks the boundary (1.4 s for a 1000² maze's walls, whose one polygon has 13,838 vertices).
+    """
+    (i0, i1), (j0, j1) = rows, cols
+    ni, nj = i1 - i0, j1 - j0
+    rings = shapely.get_rings(shapely.get_parts(geom))
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[1:] == ring[:-1]
+    p, q = xy[:-1][same], xy[1:][same]
+    vertical = p[:, 0] == q[:, 0]
+    e = np.rint((p[vertical, 0] - origin[0]) / cell_size[0]).astype(np.int64)
+    ya = np.rint((p[vertical, 1] - origin[1]) / cell_size[1]).astype(np.int64)
+    yb = np.rint((q[vertical, 1] - origin[1]) / cell_size[1]).astype(np.int64)
+    # An edge left of the window flips every row it spans there; one right of it flips nothing.
+    e = np.clip(e - i0, 0, None)
+    lo = np.clip(np.minimum(ya, yb) - j0, 0, nj)
+    hi = np.clip(np.maximum(ya, yb) - j0, 0, nj)
+    keep = (e < ni) & (lo < hi)
+    e, lo, hi = e[keep], lo[keep], hi[keep]
+    corners = np.concatenate([e * (nj + 1) + lo, e * (nj + 1) + hi])
+    flips = (np.bincount(corners, minlength=(ni + 1) * (nj + 1)) & 1).astype(np.int8)
+    flips = flips.reshape(ni + 1, nj + 1)
+    parity = np.bitwise_xor.accumulate(np.bitwise_xor.accumulate(flips, axis=1), axis=0)
+    return parity[:ni, :nj].astype(bool)
 
 
 def cell_labels(region_map: RegionMap, shape: tuple[int, int], cell_size: tuple[float, float],

@@ -740,3 +740,30 @@ def test_polygon_on_grid_lines_against_reference():
         ref = reference_labels(region_map, mdp.shape, mdp.cell_size)
         got = mdp.labels_grid()
         assert all(set(got[i][j]) == ref[i, j] for (i, j) in ref)
+
+
+def test_centres_inside_by_parity_equals_point_in_polygon():
+    """The even-odd count of a rectilinear polygon's vertical edges gives, for every cell centre of a
+    window, what a point-in-polygon test gives: holes, several parts, diagonal touches, windows that cut
+    the polygon, a shifted and scaled grid."""
+    from ltlplan.mdp.grid import _centres_inside
+    from ltlplan.world.maps import cells_polygon
+
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        h, w = (int(v) for v in rng.integers(1, 25, size=2))
+        mask = rng.random((h, w)) < rng.random()
+        if not mask.any():
+            continue
+        unit = cells_polygon(mask)
+        i0, j0 = int(rng.integers(0, w)), int(rng.integers(0, h))
+        i1, j1 = int(rng.integers(i0 + 1, w + 3)), int(rng.integers(j0 + 1, h + 3))
+        ci, cj = np.arange(i0, i1), np.arange(j0, j1)
+        ref = shapely.contains_xy(unit, np.repeat(ci + 0.5, cj.size), np.tile(cj + 0.5, ci.size))
+        origin, cell = (float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2))), (0.05, 0.2)
+        scale, shift = np.array(cell), np.array(origin)
+        shifted = shapely.transform(unit, lambda xy, scale=scale, shift=shift: xy * scale + shift)
+        for geom, o, c in ((unit, (0.0, 0.0), (1.0, 1.0)), (shifted, origin, cell)):
+            got = _centres_inside(geom, o, c, (i0, i1), (j0, j1))
+            assert got.shape == (ci.size, cj.size)
+            assert np.array_equal(got.ravel(), ref)

@@ -151,9 +151,19 @@ def test_pixel_to_world_frame(tmp_path, row, col):
     del path
 
 
-def test_cells_polygon_is_the_exact_union_of_cells():
+def _stacked_mask() -> np.ndarray:
+    """Walls and rooms: runs with the same columns in many consecutive rows (stacked into rectangles)."""
+    mask = np.zeros((31, 29), dtype=bool)
+    mask[:, 0:2] = mask[:, -2:] = mask[0:2, :] = mask[-2:, :] = True
+    mask[2:20, 9:11] = mask[10:29, 19:21] = mask[14:16, 2:15] = True
+    mask[22, 3] = mask[23, 4] = mask[5:9, 24:26] = True        # a diagonal touch, a small block
+    return mask
+
+
+@pytest.mark.parametrize("kind", ["random", "stacked"])
+def test_cells_polygon_is_the_exact_union_of_cells(kind):
     rng = np.random.default_rng(3)
-    mask = rng.random((13, 17)) < 0.4
+    mask = rng.random((13, 17)) < 0.4 if kind == "random" else _stacked_mask()
     poly = cells_polygon(mask)
     h = mask.shape[0]
     squares = shapely.union_all([shapely.box(c, h - 1 - r, c + 1, h - r) for r, c in np.argwhere(mask)])
