@@ -116,17 +116,19 @@ def product_rows(t_ptr, t_head, t_weight, label, moves, succ_count, states, loca
 
 
 @kernel
-def cheapest_edges_inside(indptr, indices, data, component, slot):  # pragma: no cover - compiled
+def cheapest_edges_inside(indptr, indices, data, component, slot, rows):  # pragma: no cover - compiled
     """Per marked state (``slot[v]`` ≥ 0 its position), the cheapest edge out of it and into it among the
-    edges that stay inside its component (``component[v]``): two arrays over the positions, inf where
-    there is none. One pass over the edges."""
+    edges that stay inside its component (``component[v]``, ≥ 0): two arrays over the positions, inf
+    where there is none. One pass over the edges of ``rows``, which must hold every state of the marked
+    states' components."""
     k = 0
     for v in range(slot.size):
         if slot[v] >= 0:
             k += 1
     out_min = np.full(k, np.inf)
     in_min = np.full(k, np.inf)
-    for u in range(indptr.size - 1):
+    for r in range(rows.size):
+        u = rows[r]
         su = slot[u]
         for e in range(indptr[u], indptr[u + 1]):
             v = indices[e]
@@ -438,3 +440,33 @@ def transpose(indptr, indices, n):  # pragma: no cover - compiled
             tpos[k] = e
             fill[v] = k + 1
     return tptr, tind, tpos
+
+
+@kernel
+def induced_rows(indptr, indices, data, members, labels, position):  # pragma: no cover - compiled
+    """The subgraph of a CSR graph induced by ``members`` (increasing), the states whose ``labels`` entry
+    is that of ``members[0]``: (indptr, indices, data) with the columns renumbered by ``position`` (each
+    member's index in ``members``). Two passes over the members' rows, count then fill; an increasing
+    ``position`` keeps each row's columns increasing, as they are in the graph."""
+    label = labels[members[0]]
+    n = members.size
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        u = members[i]
+        c = 0
+        for e in range(indptr[u], indptr[u + 1]):
+            if labels[indices[e]] == label:
+                c += 1
+        ptr[i + 1] = ptr[i] + c
+    out_indices = np.empty(ptr[n], dtype=np.int32)
+    out_data = np.empty(ptr[n])
+    for i in range(n):
+        u = members[i]
+        k = ptr[i]
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            if labels[v] == label:
+                out_indices[k] = position[v]
+                out_data[k] = data[e]
+                k += 1
+    return ptr, out_indices, out_data

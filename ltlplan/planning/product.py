@@ -76,6 +76,12 @@ class ProductGraph:
     vertex_rank
         (N,) int64, the position of each vertex of T in the local order (module docstring), or None for
         the identity.
+    automaton_components
+        (Q,) int64, or None when not known: the strongly connected component of each automaton state in
+        B's graph of moves on the letters of T (:func:`automaton_components`), −1 where that component
+        has no cycle. A cycle of the product projects to a cycle of B, so the states of a cycle of the
+        product all have their automaton states in one component ≥ 0; the search looks for the product's
+        cycles among those states only.
     """
 
     num_ts_states: int
@@ -87,6 +93,7 @@ class ProductGraph:
     points: np.ndarray | None = None
     seconds: float = 0.0
     vertex_rank: np.ndarray | None = None
+    automaton_components: np.ndarray | None = None
 
     @property
     def num_states(self) -> int:
@@ -195,6 +202,30 @@ def spatial_order(points: np.ndarray) -> np.ndarray:
         for d in range(dim):
             code |= ((quanta[:, d] >> np.uint64(b)) & np.uint64(1)) << np.uint64(b * dim + d)
     return np.argsort(code, kind="stable")
+
+
+def automaton_components(moves: np.ndarray, succ_count: np.ndarray) -> np.ndarray:
+    """(Q,) int64: the strongly connected component of each automaton state in the graph of the moves
+    ``moves[l, q, :succ_count[l, q]]`` (every letter l of the table), −1 where the component has no cycle
+    (one state without a move to itself).
+
+    Examples
+    --------
+    >>> moves = np.array([[[1], [2], [1]]])       # one letter: 0 → 1 → 2 → 1
+    >>> c = automaton_components(moves, np.ones((1, 3), dtype=np.int64))
+    >>> bool(c[0] == -1 and c[1] == c[2] >= 0)
+    True
+    """
+    Q = succ_count.shape[1]
+    letter, q, k = np.nonzero(np.arange(moves.shape[2])[None, None, :] < succ_count[:, :, None])
+    q2 = moves[letter, q, k]
+    graph = sp.csr_matrix((np.ones(q.size), (q, q2)), shape=(Q, Q))
+    from scipy.sparse import csgraph
+
+    count, labels = csgraph.connected_components(graph, directed=True, connection="strong")
+    cyclic = np.bincount(labels, minlength=count) >= 2
+    cyclic[labels[q[q == q2]]] = True
+    return np.where(cyclic[labels], labels, -1).astype(np.int64)
 
 
 def product_arrays(
@@ -342,6 +373,7 @@ def product_arrays(
         points=points,
         seconds=time.perf_counter() - start,
         vertex_rank=vertex_rank,
+        automaton_components=automaton_components(moves, succ_count),
     )
 
 

@@ -46,6 +46,11 @@ p is settled. Pruning then follows the lassos, not the map's shape, and each sea
 same distances as plain Dijkstra (:meth:`_Component.potentials` has the argument); on that map the search
 takes about a quarter of the time (74 s → 19 s), with the same certified cost.
 
+Where cycles can be. Candidates lie in non-trivial strongly connected components, and a cycle of the
+product projects to a cycle of the automaton: the components are computed only on the states whose
+automaton state lies in a cyclic component of B that holds an accepting state (:func:`_cyclic_components`),
+the last layer of a visit's product instead of all of it.
+
 Directed roadmaps. Nothing above uses the symmetry of T: the product is a directed graph even when T is
 undirected (the automaton moves one way), every d(·, ·) is a directed distance, and each bound is a walk in
 the product (``docs/car_like.md`` goes through the proof again for directed T). The only change for a
@@ -178,21 +183,15 @@ class _Component:
     """
 
     def __init__(self, product: ProductGraph, members: np.ndarray, candidates_local: np.ndarray,
-                 distance: np.ndarray, scc: np.ndarray, position: np.ndarray, lower: np.ndarray) -> None:
+                 distance: np.ndarray, scc: np.ndarray, position: np.ndarray, lower: np.ndarray,
+                 graph: sp.csr_matrix | None = None) -> None:
         self.members = members
-        if len(members) == product.num_states:
+        if graph is not None:
+            self.graph = graph  # its induced subgraph, already built (``_cyclic_components``)
+        elif len(members) == product.num_states:
             self.graph = product.graph
         else:
-            # The component's rows, keeping only edges that stay inside it, renumbered by ``position`` (the
-            # index of each state within its own component): linear in the component's edges, so many small
-            # components cost no more than one big one.
-            rows = product.graph[members]
-            keep = scc[rows.indices] == scc[members[0]]
-            counts = np.add.reduceat(keep, rows.indptr[:-1]) if rows.nnz else np.zeros(len(members), int)
-            indptr = np.concatenate([[0], np.cumsum(counts)])
-            self.graph = sp.csr_matrix((rows.data[keep], position[rows.indices[keep]], indptr),
-                                       shape=(len(members), len(members)))
-            self.graph.sort_indices()
+            self.graph = _induced(product.graph, members, scc, position)
         # The transpose holds, for each of its entries, the position of the forward entry it mirrors
         # (int32), not a copy of the weight (float64): a third less memory, and every weight read from it
         # is the forward graph's own number.
@@ -370,6 +369,65 @@ class _Component:
         return cost, (p, entry, fwd_pred, to_p, closing)
 
 
+def _induced(graph: sp.csr_matrix, members: np.ndarray, labels: np.ndarray,
+             position: np.ndarray) -> sp.csr_matrix:
+    """The subgraph induced by ``members``, all the states whose entry of ``labels`` is that of
+    ``members[0]``, renumbered by ``position`` (each member's index in ``members``).
+
+    The members' rows, keeping the edges that stay among them (a compiled loop): linear in the members'
+    edges, so many small components cost no more than one big one (no pass over the whole product per
+    component). ``members`` is increasing and ``position`` increases along it, so the rows keep their
+    columns increasing.
+    """
+    from ltlplan.planning import _kernels
+
+    n = len(members)
+    work = float(graph.indptr[members + 1].sum() - graph.indptr[members].sum()) + n
+    indptr, indices, data = _kernels.induced_rows.run(work, graph.indptr, graph.indices, graph.data, members,
+                                                      labels, position)
+    if len(indices) >= 2**31 - 1:
+        raise MemoryError(f"a product component of {len(indices):,} edges is beyond the search's int32 "
+                          "indices")
+    sub = sp.csr_matrix((data, indices, indptr.astype(np.int32)), shape=(n, n), copy=False)
+    sub.has_sorted_indices = True
+    return sub
+
+
+def _cyclic_components(product: ProductGraph) -> tuple[np.ndarray, sp.csr_matrix | None]:
+    """(K,) int64: the strongly connected component of each product state that may hold a candidate, −1
+    for every other state; and the subgraph induced by the states searched when not all of them were
+    (None otherwise), which is also the graph of a component that is all of them.
+
+    A cycle of the product projects to a cycle of the automaton, so a component with a cycle has all its
+    automaton states in one cyclic component of B (:attr:`ProductGraph.automaton_components`), and holds
+    a candidate only if that component of B has an accepting state. The strongly connected components are
+    computed on the subgraph those states induce, which has every cycle through them, hence the same
+    components: for the report's visits and sequences, whose accepting state closes the automaton, that
+    is the last layer of the product (an eighth of it for three goals) instead of all of it.
+    """
+    K = product.num_states
+    b = product.automaton_components
+    q = product.automaton_states
+    if b is None:
+        keep = np.ones(K, dtype=bool)
+    else:
+        useful = np.zeros(len(b) + 1, dtype=bool)              # the last slot: automaton component −1
+        useful[b[q[product.accepting]]] = True
+        useful[-1] = False
+        keep = useful[b[q]]
+    if keep.all():
+        labels = csgraph.connected_components(product.graph, directed=True, connection="strong")[1]
+        return labels.astype(np.int64), None
+    labels = np.full(K, -1, dtype=np.int64)
+    members = np.flatnonzero(keep)
+    if len(members) == 0:
+        return labels, None
+    position = np.cumsum(keep) - 1
+    sub = _induced(product.graph, members, keep, position)
+    labels[members] = csgraph.connected_components(sub, directed=True, connection="strong")[1]
+    return labels, sub
+
+
 def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray, by_component: np.ndarray,
                     starts: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """Each candidate's initial lower bound: max(d(start, p), min over p's component of d(start, ·) + the
@@ -377,15 +435,22 @@ def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray
 
     Every state of a non-trivial component has edges in and out inside it, and a cycle has at least two
     edges (T has no self-loops), so both cheapest edges exist and the sum bounds every lasso through p.
+    ``by_component`` lists the states of the candidates' components grouped by component, component c
+    at ``starts[c]:starts[c + 1]``; an edge inside a component leaves one of them, so only their rows
+    are read.
     """
     from ltlplan.planning import _kernels
 
     graph = product.graph
-    comp_min = np.minimum.reduceat(distance[by_component], starts[:-1])
+    # The components listed (non-empty ranges) tile by_component in order, so one reduceat covers them.
+    listed = np.flatnonzero(starts[1:] > starts[:-1])
+    comp_min = np.full(len(starts) - 1, np.inf)
+    comp_min[listed] = np.minimum.reduceat(distance[by_component], starts[listed])
     slot = np.full(graph.shape[0], -1, dtype=np.int64)
     slot[candidates] = np.arange(len(candidates))
-    out_min, in_min = _kernels.cheapest_edges_inside(graph.indptr, graph.indices, graph.data,
-                                                     scc.astype(np.int64, copy=False), slot)
+    out_min, in_min = _kernels.cheapest_edges_inside.run(
+        float(graph.indptr[by_component + 1].sum() - graph.indptr[by_component].sum()) + len(by_component),
+        graph.indptr, graph.indices, graph.data, scc, slot, by_component)
     return np.maximum(distance[candidates], comp_min[scc[candidates]] + out_min + in_min)
 
 
@@ -442,17 +507,24 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
     if product.num_states == 0 or len(product.initial) == 0:
         return finish(found=False, prefix=empty, cycle=empty, cost=np.inf, optimal=True, lower_bound=np.inf)
     distance, predecessors = shortest_paths(product.graph, product.initial, predecessors=True)
-    _, scc = csgraph.connected_components(product.graph, directed=True, connection="strong")
+    scc, searched = _cyclic_components(product)
     # No self-loops in T, so a component of one state has no cycle.
-    candidates = np.nonzero(product.accepting & (np.bincount(scc)[scc] >= 2))[0]
+    candidates = np.flatnonzero(product.accepting & (scc >= 0))
+    size = np.bincount(scc[scc >= 0]) if len(candidates) else np.zeros(0, dtype=np.int64)
+    candidates = candidates[size[scc[candidates]] >= 2]
     stats.update(candidates=len(candidates), dijkstra_calls=1)
     if len(candidates) == 0:
         return finish(found=False, prefix=empty, cycle=empty, cost=np.inf, optimal=True, lower_bound=np.inf)
-    # Group states and candidates by component once (a per-component scan would be quadratic).
-    by_component = np.argsort(scc, kind="stable")
-    starts = np.searchsorted(scc[by_component], np.arange(scc.max() + 2))
-    position = np.empty_like(by_component)
-    position[by_component] = np.arange(len(scc)) - starts[scc[by_component]]
+    # Group the states of the candidates' components by component once (a per-component scan would be
+    # quadratic): component c is by_component[starts[c]:starts[c + 1]].
+    holds = np.zeros(len(size), dtype=bool)
+    holds[scc[candidates]] = True
+    inside = np.flatnonzero(scc >= 0)
+    inside = inside[holds[scc[inside]]]
+    by_component = inside[np.argsort(scc[inside], kind="stable")]
+    starts = np.searchsorted(scc[by_component], np.arange(len(size) + 1))
+    position = np.full(len(scc), -1, dtype=np.int64)
+    position[by_component] = np.arange(len(by_component)) - starts[scc[by_component]]
     cand_order = candidates[np.argsort(scc[candidates], kind="stable")]
     cand_comp = scc[cand_order]
     comp_ids, cand_starts = np.unique(cand_comp, return_index=True)
@@ -466,9 +538,11 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
         # components, most are pruned by their initial bound and never built.
         if k not in built:
             c = comp_ids[k]
-            built[k] = _Component(product, by_component[starts[c]:starts[c + 1]],
-                                  cand_order[cand_bounds[k]:cand_bounds[k + 1]], distance, scc, position,
-                                  lower0[cand_bounds[k]:cand_bounds[k + 1]])
+            members = by_component[starts[c]:starts[c + 1]]
+            # A component that is every searched state (the last layer of a visit) has that graph already.
+            graph = searched if searched is not None and searched.shape[0] == len(members) else None
+            built[k] = _Component(product, members, cand_order[cand_bounds[k]:cand_bounds[k + 1]], distance,
+                                  scc, position, lower0[cand_bounds[k]:cand_bounds[k + 1]], graph)
         return built[k]
 
     stats["components"] = len(comp_ids)

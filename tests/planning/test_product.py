@@ -506,6 +506,50 @@ def test_initial_bounds_are_the_cheapest_edges_inside_the_component_by_brute_for
         assert got[k] == want
 
 
+@given(random_products(max_vertices=7, max_states=4))
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_components_searched_only_where_the_automaton_cycles_are_those_of_the_whole_product(case):
+    """The components computed on the states whose automaton state lies on an accepting cycle of B are
+    the product's own there, and they hold every candidate with its whole component; B's components are
+    those of the closure of its moves (brute force)."""
+    from ltlplan.planning.product import automaton_components
+    from ltlplan.planning.search import _cyclic_components
+
+    used = case[5]
+    # Brute force on B: q reaches q2 in one or more moves on the table's letters.
+    step = used.any(axis=0)
+    Q = step.shape[0]
+    reach = step.copy()
+    for _ in range(Q):
+        reach = reach | ((reach.astype(int) @ step.astype(int)) > 0)
+    moves = np.zeros((len(used), Q, Q), dtype=np.int64)
+    counts = used.sum(axis=2)
+    for letter, q in np.ndindex(len(used), Q):
+        targets = np.flatnonzero(used[letter, q])
+        moves[letter, q, :len(targets)] = targets
+    b = automaton_components(moves, counts)
+    for q, q2 in np.ndindex(Q, Q):
+        # One cyclic component: each reaches the other (q = q2: q lies on a cycle).
+        assert (b[q] >= 0 and b[q] == b[q2]) == bool(reach[q, q2] and reach[q2, q])
+    product, full, candidates = _product_and_candidates(case)
+    if product.num_states == 0:
+        return
+    assert np.array_equal(product.automaton_components, b)
+    ours, searched = _cyclic_components(product)
+    labelled = np.flatnonzero(ours >= 0)
+    if searched is not None:                  # the subgraph induced by the states it searched
+        b_of = product.automaton_components[product.automaton_states]
+        members = np.flatnonzero(np.isin(b_of, b_of[product.accepting & (b_of >= 0)]) & (b_of >= 0))
+        want = product.graph[members][:, members]
+        assert searched.shape == want.shape and (searched != want).nnz == 0
+        assert np.array_equal(searched.indptr, want.indptr) and np.array_equal(searched.indices, want.indices)
+    same_ours = ours[labelled][:, None] == ours[labelled][None, :]
+    same_full = full[labelled][:, None] == full[labelled][None, :]
+    assert np.array_equal(same_ours, same_full)
+    for p in candidates.tolist():
+        assert np.all(ours[full == full[p]] >= 0)
+
+
 # -- the compiled Dijkstra against scipy's -----------------------------------------------------------------
 
 
