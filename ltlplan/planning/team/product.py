@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
-from ltlplan.planning.product import ProductGraph
+from ltlplan.planning.product import ProductGraph, automaton_components
 from ltlplan.planning.team.separation import resample, sample_count, segment_pair_min_sq
 from ltlplan.sizing import check_memory
 
@@ -325,7 +325,8 @@ def joint_product(graphs: Sequence[RobotGraph],
     product = ProductGraph(num_ts_states=joint_count, num_automaton_states=Q, states=states, graph=graph,
                            initial=np.searchsorted(states, initial_global).astype(np.int64),
                            accepting=np.asarray(automaton.accepting, dtype=bool)[states % Q],
-                           seconds=time.perf_counter() - start)
+                           seconds=time.perf_counter() - start,
+                           automaton_components=automaton_components(moves, succ))
     return JointProduct(product=product, max_graph=max_graph, sizes=sizes)
 
 
