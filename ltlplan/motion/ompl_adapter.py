@@ -207,6 +207,8 @@ class _FeedSampler(ob.ValidStateSampler):
                 return True
 
         self._general, self._uniform_2d = sample, uniform_2d
+        # The same draws without PRM (:meth:`draw`): a point robot's uniform samples, all inside D.
+        self._draw_box = bounds if spec.kind == "real_vector" and draws_inside else None
         self._sample = sample
         self._queue, self._drawn, self._counters, self._stop = queue, drawn, counters, stop
 
@@ -233,6 +235,25 @@ class _FeedSampler(ob.ValidStateSampler):
     @property
     def attempts(self) -> int:
         return self._counters[0]
+
+    @property
+    def can_draw(self) -> bool:
+        """Whether :meth:`draw` gives what PRM would get: uniform draws of a point, every one inside D."""
+        return self._draw_box is not None
+
+    def draw(self, count: int) -> np.ndarray:
+        """``count`` uniform samples, (count, dim): the calls of ``uniformReal`` that :meth:`sample` makes
+        for them, in the same order, so the same numbers; without PRM around each one."""
+        box = self._draw_box
+        assert box is not None
+        uniform = self._rng.uniformReal
+        out: list[float] = []
+        keep = out.append
+        for _ in range(count):
+            for lo, hi in box:
+                keep(uniform(lo, hi))
+        self._counters[0] = count  # one attempt per sample, as on PRM's uniform path
+        return np.array(out, dtype=float).reshape(count, self._dim)
 
     def take(self) -> np.ndarray:
         out = np.array(self._drawn, dtype=float).reshape(-1, self._dim)
@@ -284,9 +305,18 @@ class OmplPrm:
         # so it is cleared every few dozen milestones: the same draws in the same order, in linear time
         # (20,000 Dubins samples in 0.35 s).
         self.clear_every = _NON_METRIC_BATCH if prm_neighbors == 0 and not space.isMetricSpace() else None
+        self.connects = prm_neighbors > 0
 
     def grow(self, count: int, queue: np.ndarray | None) -> np.ndarray:
-        """Let PRM add ``count`` milestones (the queued points first); return them in PRM's order."""
+        """Let PRM add ``count`` milestones (the queued points first); return them in PRM's order.
+
+        When PRM connects nothing (``prm_neighbors`` 0) and the batch is a point robot's uniform draws,
+        PRM would only store the sampler's draws, which the builder keeps itself: the sampler then draws
+        them directly (:meth:`_FeedSampler.draw`), the same numbers in the same order, without a PRM step
+        and a Python callback per sample (4.7 s of an 8.5 s roadmap at a million samples before, 0.35 s).
+        """
+        if queue is None and not self.connects and self.sampler.can_draw:
+            return self.sampler.draw(count)
         if self.clear_every is None or count == 0:
             return self._grow(count, queue)
         parts = []

@@ -6,7 +6,10 @@ OMPL's PRM draws and keeps the vertices, through the adapter :mod:`ltlplan.motio
 module that imports OMPL): its sampler draws i.i.d. uniform samples with OMPL's own ``RNG``
 ([PPFM §4.1.1]), or hands PRM points that a batch sampler proposed, and every vertex passes the validity
 checker (inside the closed box D). The builder here keeps its own copy of every vertex and makes the
-edges.
+edges. When PRM connects nothing (the default, below) a point robot's uniform batch is drawn by the same
+sampler with the same ``RNG`` calls in the same order, without PRM around each draw: the same vertices,
+in about a tenth of the time (PRM's step and a Python callback per sample were over half of a roadmap at
+a million samples).
 
 OMPL's PRM connects a new milestone only to its k nearest neighbours (k = 10 by default), so it misses pairs
 within r (on fig1 with 5,000 samples and ~17 neighbours per vertex it finds 81 % of the edges), and each of

@@ -239,7 +239,9 @@ def test_prm_alone_misses_pairs_and_the_exact_pass_restores_them():
         exact = with_prm.edges
     with RoadmapBuilder(region_map, 0.2, seed=4) as without:
         without.add_samples(150)
-        np.testing.assert_array_equal(without.points, with_prm.points)  # PRM's connections do not draw
+        # PRM's connections do not draw; and without them the sampler draws the batch itself, without
+        # PRM (OmplPrm.grow), the same numbers.
+        np.testing.assert_array_equal(without.points, with_prm.points)
         np.testing.assert_array_equal(without.edges, exact)
     prm_set, exact_set = set(map(tuple, prm_edges.tolist())), set(map(tuple, exact.tolist()))
     assert prm_set < exact_set  # a strict subset: k = 10 nearest misses pairs within r
