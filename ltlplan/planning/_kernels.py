@@ -31,6 +31,16 @@ without it about three quarters (0.72 s). The hint is emitted through a small nu
 installed llvmlite cannot compile it, the module falls back to the same kernel without it. (A search of
 a small graph runs as Python, :mod:`ltlplan._jit`, where the hint is a no-op.)
 
+A search can also stop and go on (:class:`SearchInProgress`, :func:`_resume`): the caller keeps the
+heap between calls, stops when a chosen state is settled and goes on within a limit, and the distances
+are those of one search (the lasso search cuts its prefix distances so, at the cost of a first lasso).
+:func:`induced_rows` copies the rows of a set of states, keeping the edges among them, for the search's
+components.
+
+This module is long because its searches (plain, guided, resumable) must agree to the bit, and keeping
+them beside the one heap they inline (:func:`_sift_up`, :func:`_sift_down`) and the product loops whose
+rows they read lets one read check that they relax in the same order.
+
 Why compiled: the same product construction in numpy (one masked pass per automaton state and per move)
 took 5.2 of the 21 seconds of a plan at a million samples, mostly in temporaries of one 8-byte entry per
 T edge; these loops take about a second. numba is imported only when a product too large for
@@ -270,6 +280,84 @@ def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch): 
     return dist, pred
 
 
+@kernel(inline=True)
+def _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, stop, want_pred,
+            prefetch):  # pragma: no cover - compiled
+    """:func:`_search`'s loop on a heap kept by the caller (``keys``, ``nodes``, ``slot``, ``size``): pop
+    and scan until the heap is empty, or its least key exceeds ``limit`` (left in the heap), or a state u
+    with ``stop[u]`` has been popped and scanned (an empty ``stop`` never stops). Returns the heap's size
+    and that u (−1 when it did not stop there). Called again it goes on where it stopped, so the distances
+    are those of one uninterrupted search (with the last call's limit); on ties a predecessor may name
+    another equally short path than that search's, the heap having held other states."""
+    stopping = stop.size > 0
+    while size > 0:
+        if keys[0] > limit:
+            break
+        u = nodes[0]
+        du = keys[0]
+        slot[u] = -1
+        size -= 1
+        if size > 0:
+            _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            nd = du + data[e]
+            if nd <= limit and dist[v] > nd:
+                dist[v] = nd
+                if want_pred:
+                    pred[v] = u
+                at = slot[v]
+                if at < 0:
+                    if prefetch:
+                        first, last = indptr[v], indptr[v + 1] - 1
+                        _prefetch(indices, first)
+                        _prefetch(indices, last)
+                        _prefetch(data, first)
+                        _prefetch(data, first + 8)
+                        _prefetch(data, last)
+                    _sift_up(keys, nodes, slot, size, nd, v)
+                    size += 1
+                else:
+                    _sift_up(keys, nodes, slot, at, nd, v)
+        if stopping and stop[u]:
+            return size, u
+    return size, -1
+
+
+@kernel
+def _begin(n, sources, start, want_pred):  # pragma: no cover - compiled
+    """The state of a search from ``sources`` at ``start`` before its first pop: (dist, pred, keys,
+    nodes, slot, size), as :func:`_search` sets it up."""
+    dist = np.full(n, np.inf)
+    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
+    keys = np.empty(n)
+    nodes = np.empty(n, dtype=np.int32)
+    slot = np.full(n, -1, dtype=np.int32)
+    size = 0
+    for k in range(sources.size):
+        s, d0 = sources[k], start[k]
+        if d0 < dist[s]:
+            dist[s] = d0
+            if slot[s] < 0:
+                _sift_up(keys, nodes, slot, size, d0, s)
+                size += 1
+            else:
+                _sift_up(keys, nodes, slot, slot[s], d0, s)
+    return dist, pred, keys, nodes, slot, size
+
+
+@kernel
+def _resume_prefetching(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, stop,
+                        want_pred):  # pragma: no cover - compiled
+    return _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, stop, want_pred, True)
+
+
+@kernel
+def _resume_plain(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, stop,
+                  want_pred):  # pragma: no cover - compiled
+    return _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, stop, want_pred, False)
+
+
 # _guided with a zero potential is _search, but reading the potential at every relaxation costs: on fig1's
 # product at m = 300,000 (12 million edges) it gave the same distances in 0.153 s against _search's 0.142 s,
 # so the plain search, the one most calls make, keeps its own loop.
@@ -399,6 +487,44 @@ def shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, so
     if _search_plain.small(args):  # plain Python, without the hint
         return _search_plain(*args)
     return _pick_search()(*args)
+
+
+class SearchInProgress:
+    """A Dijkstra search that can stop at chosen states and go on later (:func:`_resume`): ``dist`` and
+    ``pred`` as :func:`shortest_paths` gives them for every state popped so far; the rest tentative."""
+
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sources: np.ndarray,
+                 start: np.ndarray, want_pred: bool) -> None:
+        self.graph = (indptr, indices, data)
+        self.want_pred = want_pred
+        n = indptr.size - 1
+        self.dist, self.pred, self._keys, self._nodes, self._slot, self._size = _begin(
+            n, sources, start, want_pred)
+
+    def until(self, stop: np.ndarray, limit: float = np.inf) -> int:
+        """Go on until a state u with ``stop[u]`` has been popped (its distance is then final; returned),
+        or no state within ``limit`` is left (−1). An empty ``stop`` never stops."""
+        args = (*self.graph, self.dist, self.pred, self._keys, self._nodes, self._slot, self._size,
+                float(limit), stop, self.want_pred)
+        run = _resume_plain if _resume_plain.small(args) else _pick_resume()  # as shortest_paths chooses
+        self._size, u = run(*args)
+        return int(u)
+
+    def finish(self, limit: float) -> tuple[np.ndarray, np.ndarray]:
+        """Go on to the end within ``limit``; return (dist, pred) with ``inf`` (and no predecessor) beyond
+        it: the distances :func:`shortest_paths` gives with that limit, predecessors on shortest paths."""
+        self.until(np.zeros(0, dtype=np.bool_), limit)
+        beyond = self.dist > limit
+        self.dist[beyond] = np.inf
+        if self.want_pred:
+            self.pred[beyond] = NO_PREDECESSOR
+        return self.dist, self.pred
+
+
+@functools.cache
+def _pick_resume() -> Any:
+    """The compiled resumable loop with the hint where :func:`_pick_search` chose the hint, else without."""
+    return (_resume_prefetching if _pick_search() is _search_prefetching.compiled else _resume_plain).compiled
 
 
 def guided_shortest_paths(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, at_pos: np.ndarray,

@@ -51,6 +51,9 @@ product projects to a cycle of the automaton: the components are computed only o
 automaton state lies in a cyclic component of B that holds an accepting state (:func:`_cyclic_components`),
 the last layer of a visit's product instead of all of it.
 
+The prefix distances are computed only as far as the cost of a first lasso found on the way
+(:func:`_prefix_distances`): nothing beyond it can be on a cheaper one.
+
 Directed roadmaps. Nothing above uses the symmetry of T: the product is a directed graph even when T is
 undirected (the automaton moves one way), every d(·, ·) is a directed distance, and each bound is a walk in
 the product (``docs/car_like.md`` goes through the proof again for directed T). The only change for a
@@ -428,6 +431,45 @@ def _cyclic_components(product: ProductGraph) -> tuple[np.ndarray, sp.csr_matrix
     return labels, sub
 
 
+def _prefix_distances(product: ProductGraph, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """d(s, ·) and its predecessors from the initial states, cut beyond the cost U of a lasso found on the
+    way (``inf`` there), and U (``inf`` when nothing was cut).
+
+    The search stops at the first candidate p it settles, at d(s, p) = min over candidates of d(s, ·); a
+    search from p's successors back to p gives its shortest cycle, so d(s, p) plus that cycle is the
+    cost U of a lasso. No lasso that uses a state e with d(s, e) > U as its prefix's end can cost less
+    than U, so beyond U the distances are not needed: the search goes on only within U (the same
+    distances up to U as one search, and predecessors on shortest paths). The cycle search is itself cut at a
+    tenth of d(s, p): U is worth having only when the cycle is short against the prefix, as for a visit
+    or a sequence, whose accepting state closes the automaton and is kept by a step back and forth; a
+    patrol's cycle is a whole round, and its distances are then all computed, as without this step.
+
+    Why the search stays exact (docs/planning.md, "A generated family of maps"): the optimum is at most U;
+    a candidate whose lasso costs less than U has all of its prefix within U, so it is evaluated exactly;
+    a candidate whose evaluation missed entries beyond U costs at least U, so whatever bound it gets it
+    cannot be mistaken for a lasso cheaper than the optimum.
+    """
+    from ltlplan.planning import _kernels
+
+    graph = product.graph
+    data = np.asarray(graph.data, dtype=np.float64)
+    search = _kernels.SearchInProgress(graph.indptr, graph.indices, data, product.initial,
+                                       np.zeros(len(product.initial)), True)
+    stop = np.zeros(product.num_states, dtype=np.bool_)
+    stop[candidates] = True
+    p = search.until(stop)
+    reach = np.inf
+    if p >= 0:
+        prefix = float(search.dist[p])
+        lo, hi = graph.indptr[p], graph.indptr[p + 1]
+        cycle = shortest_paths(graph, graph.indices[lo:hi], start=data[lo:hi], limit=0.1 * prefix,
+                               potential=np.zeros(product.num_states), target=p)[0][p]
+        if np.isfinite(cycle):
+            reach = prefix + float(cycle)
+    distance, predecessors = search.finish(reach)
+    return distance, predecessors, reach
+
+
 def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray, by_component: np.ndarray,
                     starts: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """Each candidate's initial lower bound: max(d(start, p), min over p's component of d(start, ·) + the
@@ -506,7 +548,6 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
 
     if product.num_states == 0 or len(product.initial) == 0:
         return finish(found=False, prefix=empty, cycle=empty, cost=np.inf, optimal=True, lower_bound=np.inf)
-    distance, predecessors = shortest_paths(product.graph, product.initial, predecessors=True)
     scc, searched = _cyclic_components(product)
     # No self-loops in T, so a component of one state has no cycle.
     candidates = np.flatnonzero(product.accepting & (scc >= 0))
@@ -515,6 +556,9 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
     stats.update(candidates=len(candidates), dijkstra_calls=1)
     if len(candidates) == 0:
         return finish(found=False, prefix=empty, cycle=empty, cost=np.inf, optimal=True, lower_bound=np.inf)
+    distance, predecessors, reach = _prefix_distances(product, candidates)
+    if np.isfinite(reach):
+        stats["prefix_limit"] = reach  # d(s, ·) computed up to the cost of the lasso found on the way
     # Group the states of the candidates' components by component once (a per-component scan would be
     # quadratic): component c is by_component[starts[c]:starts[c + 1]].
     holds = np.zeros(len(size), dtype=bool)
@@ -607,7 +651,9 @@ def cheapest_lasso(product: ProductGraph, *, search_budget: float | None = None)
                   if key < best]
     open_bounds = np.concatenate(open_lists) if open_lists else np.zeros(0)
     optimal = len(open_bounds) == 0
-    lower_bound = best if optimal else float(min(best, open_bounds.min()))
+    # ``reach`` is the cost of a lasso (_prefix_distances): the optimum is at most it, and every bound
+    # below it is valid, so the least of them all is a lower bound even where distances were cut at it.
+    lower_bound = best if optimal else float(min(best, open_bounds.min(), reach))
 
     ci, p, e, fwd_pred, to_p, closing = best_at
     members = component(ci).members

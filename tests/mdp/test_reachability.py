@@ -216,8 +216,10 @@ def test_end_components_without_exit_to_target_are_prob0_and_with_exit_are_solve
        density=st.floats(0.0, 0.35),
        # Slips below ~1e-4 can make the policy's expected run length so long (~1e10 steps) that its
        # linear solve cannot certify 1e-6; the result is then sound with a larger, honestly reported
-       # epsilon (the two tests after this one).
-       p_intended=st.one_of(st.floats(0.3, 1.0 - 1e-4), st.just(1.0)),
+       # epsilon (the two tests after this one). Near 1e-4 the oracle stalls instead: Storm's sound mode
+       # (optimistic value iteration) ran for minutes on a 4 x 9 grid at p_intended 0.99990 ("did not
+       # terminate after 20 refinements"), so the random draws keep slips of at least 1e-3.
+       p_intended=st.one_of(st.floats(0.3, 1.0 - 1e-3), st.just(1.0)),
        side=st.one_of(st.just(0.0), st.just(1.0), st.floats(0.01, 1.0)),
        method=st.sampled_from(["vi", "lp"]))
 def test_grid_values_equal_storm(seed, nx, ny, density, p_intended, side, method):

@@ -555,6 +555,53 @@ def test_components_searched_only_where_the_automaton_cycles_are_those_of_the_wh
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(n=st.integers(1, 40), density=st.floats(0.0, 0.4), integer_weights=st.booleans(),
+       stops=st.integers(0, 5), limit_quantile=st.sampled_from([None, 0.0, 0.5, 1.0]),
+       seed=st.integers(0, 2**32 - 1))
+def test_a_search_stopped_and_resumed_is_one_search(n, density, integer_weights, stops, limit_quantile,
+                                                     seed):
+    """A search stopped at chosen states, then finished within a limit, gives the distances of one
+    uninterrupted search with that limit and a shortest-path tree (both variants), and stops at the
+    nearest of the chosen states, settled."""
+    import scipy.sparse as sp
+
+    from ltlplan import _jit
+    from ltlplan.planning import _kernels
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random((n, n)) < density
+    weights = rng.integers(1, 4, (n, n)).astype(float) if integer_weights else rng.random((n, n)) + 0.01
+    rows, cols = np.nonzero(mask)
+    graph = sp.csr_matrix((weights[rows, cols], (rows, cols)), shape=(n, n))
+    graph.sort_indices()
+    start = rng.choice(n, size=min(2, n), replace=False).astype(np.int64)
+    full = csgraph.dijkstra(graph, indices=start, min_only=True)
+    limit = np.inf if limit_quantile is None else float(np.quantile(full[np.isfinite(full)], limit_quantile))
+    stop = np.zeros(n, dtype=np.bool_)
+    stop[rng.choice(n, size=min(stops, n), replace=False)] = True
+    one, one_pred = _kernels._search_plain.python(graph.indptr, graph.indices, graph.data, start,
+                                                  np.zeros(len(start)), limit, True)
+    for small in (10**18, 0):                              # every loop as Python, then compiled
+        with pytest.MonkeyPatch.context() as m:
+            m.setattr(_jit, "SMALL", small)
+            m.setattr(_jit, "COMPILED_ONCE_LOADED", False)
+            m.setattr(_jit, "PYTHON_BUDGET", float("inf"))
+            search = _kernels.SearchInProgress(graph.indptr, graph.indices, graph.data, start,
+                                               np.zeros(len(start)), True)
+            u = search.until(stop)
+            if stop[np.isfinite(full)].any():
+                assert stop[u] and search.dist[u] == full[stop].min()
+            else:
+                assert u == -1
+            dist, pred = search.finish(limit)
+        np.testing.assert_array_equal(dist, one)
+        # Predecessors on shortest paths (on ties another one than the one search's may be named).
+        assert np.array_equal(pred == _kernels.NO_PREDECESSOR, one_pred == _kernels.NO_PREDECESSOR)
+        for v in np.flatnonzero(pred != _kernels.NO_PREDECESSOR):
+            assert mask[pred[v], v] and dist[pred[v]] + graph[pred[v], v] == dist[v]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(n=st.integers(1, 40), density=st.floats(0.0, 0.4), integer_weights=st.booleans(),
        zero_share=st.floats(0.0, 0.3), sources=st.integers(1, 4),
        limit_quantile=st.sampled_from([None, 0.0, 0.5, 1.0]), seed=st.integers(0, 2**32 - 1))
 def test_shortest_paths_equal_scipys_distances_and_give_shortest_path_trees(n, density, integer_weights,
