@@ -233,50 +233,13 @@ def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compil
 
 @kernel(inline=True)
 def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch):  # pragma: no cover - compiled
+    """Dijkstra from ``sources`` at ``start`` within ``limit``: (dist, pred). The heap is set up by
+    :func:`_begin` and run to its end by :func:`_resume`, the loop a search that stops and goes on
+    (:class:`SearchInProgress`) runs in parts."""
     n = indptr.size - 1
-    dist = np.full(n, np.inf)
-    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
-    keys = np.empty(n)
-    nodes = np.empty(n, dtype=np.int32)
-    slot = np.full(n, -1, dtype=np.int32)  # heap position of each state, -1 when not in the heap
-    size = 0
-    for k in range(sources.size):
-        s, d0 = sources[k], start[k]
-        if d0 <= limit and d0 < dist[s]:
-            dist[s] = d0
-            if slot[s] < 0:
-                _sift_up(keys, nodes, slot, size, d0, s)
-                size += 1
-            else:
-                _sift_up(keys, nodes, slot, slot[s], d0, s)
-    while size > 0:
-        u = nodes[0]
-        du = keys[0]
-        slot[u] = -1
-        size -= 1
-        if size > 0:
-            _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
-        for e in range(indptr[u], indptr[u + 1]):
-            v = indices[e]
-            nd = du + data[e]
-            if nd <= limit and dist[v] > nd:
-                dist[v] = nd
-                if want_pred:
-                    pred[v] = u
-                at = slot[v]
-                if at < 0:
-                    if prefetch:
-                        # The row is scanned when v leaves the heap, usually thousands of pops later.
-                        first, last = indptr[v], indptr[v + 1] - 1
-                        _prefetch(indices, first)
-                        _prefetch(indices, last)
-                        _prefetch(data, first)
-                        _prefetch(data, first + 8)
-                        _prefetch(data, last)
-                    _sift_up(keys, nodes, slot, size, nd, v)
-                    size += 1
-                else:
-                    _sift_up(keys, nodes, slot, at, nd, v)  # a smaller key only moves up
+    dist, pred, keys, nodes, slot, size = _begin(n, sources, start, want_pred, limit)
+    _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, np.zeros(0, dtype=np.bool_),
+            want_pred, prefetch)
     return dist, pred
 
 
@@ -325,9 +288,9 @@ def _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, s
 
 
 @kernel
-def _begin(n, sources, start, want_pred):  # pragma: no cover - compiled
-    """The state of a search from ``sources`` at ``start`` before its first pop: (dist, pred, keys,
-    nodes, slot, size), as :func:`_search` sets it up."""
+def _begin(n, sources, start, want_pred, limit):  # pragma: no cover - compiled
+    """The state of a search from ``sources`` at ``start`` (those within ``limit``) before its first pop:
+    (dist, pred, keys, nodes, slot, size); ``slot`` is each state's heap position, −1 when not in it."""
     dist = np.full(n, np.inf)
     pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
     keys = np.empty(n)
@@ -336,7 +299,7 @@ def _begin(n, sources, start, want_pred):  # pragma: no cover - compiled
     size = 0
     for k in range(sources.size):
         s, d0 = sources[k], start[k]
-        if d0 < dist[s]:
+        if d0 <= limit and d0 < dist[s]:
             dist[s] = d0
             if slot[s] < 0:
                 _sift_up(keys, nodes, slot, size, d0, s)
@@ -499,7 +462,7 @@ class SearchInProgress:
         self.want_pred = want_pred
         n = indptr.size - 1
         self.dist, self.pred, self._keys, self._nodes, self._slot, self._size = _begin(
-            n, sources, start, want_pred)
+            n, sources, start, want_pred, np.inf)
 
     def until(self, stop: np.ndarray, limit: float = np.inf) -> int:
         """Go on until a state u with ``stop[u]`` has been popped (its distance is then final; returned),
