@@ -287,15 +287,20 @@ def _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, s
     return size, -1
 
 
+@kernel(inline=True)
+def _empty_heap(n, want_pred):  # pragma: no cover - compiled
+    """A search's arrays before anything is pushed: (dist, pred, keys, nodes, slot); ``slot`` is each
+    state's heap position, −1 when not in the heap."""
+    dist = np.full(n, np.inf)
+    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
+    return dist, pred, np.empty(n), np.empty(n, dtype=np.int32), np.full(n, -1, dtype=np.int32)
+
+
 @kernel
 def _begin(n, sources, start, want_pred, limit):  # pragma: no cover - compiled
     """The state of a search from ``sources`` at ``start`` (those within ``limit``) before its first pop:
-    (dist, pred, keys, nodes, slot, size); ``slot`` is each state's heap position, −1 when not in it."""
-    dist = np.full(n, np.inf)
-    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
-    keys = np.empty(n)
-    nodes = np.empty(n, dtype=np.int32)
-    slot = np.full(n, -1, dtype=np.int32)
+    (dist, pred, keys, nodes, slot, size), as :func:`_empty_heap` makes them."""
+    dist, pred, keys, nodes, slot = _empty_heap(n, want_pred)
     size = 0
     for k in range(sources.size):
         s, d0 = sources[k], start[k]
@@ -341,11 +346,7 @@ def _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key
     """
     by_pos = at_pos.size > 0
     n = indptr.size - 1
-    dist = np.full(n, np.inf)
-    pred = np.full(n if want_pred else 0, NO_PREDECESSOR, dtype=np.int32)
-    keys = np.empty(n)
-    nodes = np.empty(n, dtype=np.int32)
-    slot = np.full(n, -1, dtype=np.int32)
+    dist, pred, keys, nodes, slot = _empty_heap(n, want_pred)
     size = 0
     for k in range(sources.size):
         s, d0 = sources[k], start[k]
