@@ -232,6 +232,26 @@ def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compil
 
 
 @kernel(inline=True)
+def _push(indptr, indices, data, keys, nodes, slot, size, key, v, prefetch):  # pragma: no cover - compiled
+    """Put state v in the heap at ``key``, or lower its key there (a smaller key only moves up); return the
+    heap's size. A state entering the heap has its row fetched ahead (``prefetch``): it is scanned when v
+    leaves the heap, usually thousands of pops later."""
+    at = slot[v]
+    if at >= 0:
+        _sift_up(keys, nodes, slot, at, key, v)
+        return size
+    if prefetch:
+        first, last = indptr[v], indptr[v + 1] - 1
+        _prefetch(indices, first)
+        _prefetch(indices, last)
+        _prefetch(data, first)
+        _prefetch(data, first + 8)
+        _prefetch(data, last)
+    _sift_up(keys, nodes, slot, size, key, v)
+    return size + 1
+
+
+@kernel(inline=True)
 def _search(indptr, indices, data, sources, start, limit, want_pred, prefetch):  # pragma: no cover - compiled
     """Dijkstra from ``sources`` at ``start`` within ``limit``: (dist, pred). The heap is set up by
     :func:`_begin` and run to its end by :func:`_resume`, the loop a search that stops and goes on
@@ -269,19 +289,7 @@ def _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, s
                 dist[v] = nd
                 if want_pred:
                     pred[v] = u
-                at = slot[v]
-                if at < 0:
-                    if prefetch:
-                        first, last = indptr[v], indptr[v + 1] - 1
-                        _prefetch(indices, first)
-                        _prefetch(indices, last)
-                        _prefetch(data, first)
-                        _prefetch(data, first + 8)
-                        _prefetch(data, last)
-                    _sift_up(keys, nodes, slot, size, nd, v)
-                    size += 1
-                else:
-                    _sift_up(keys, nodes, slot, at, nd, v)
+                size = _push(indptr, indices, data, keys, nodes, slot, size, nd, v, prefetch)
         if stopping and stop[u]:
             return size, u
     return size, -1
@@ -306,11 +314,7 @@ def _begin(n, sources, start, want_pred, limit):  # pragma: no cover - compiled
         s, d0 = sources[k], start[k]
         if d0 <= limit and d0 < dist[s]:
             dist[s] = d0
-            if slot[s] < 0:
-                _sift_up(keys, nodes, slot, size, d0, s)
-                size += 1
-            else:
-                _sift_up(keys, nodes, slot, slot[s], d0, s)
+            size = _push(slot, slot, keys, keys, nodes, slot, size, d0, s, False)  # no row to fetch
     return dist, pred, keys, nodes, slot, size
 
 
@@ -353,11 +357,7 @@ def _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key
         key = d0 + potential[s]
         if d0 <= limit and key <= key_limit and d0 < dist[s]:
             dist[s] = d0
-            if slot[s] < 0:
-                _sift_up(keys, nodes, slot, size, key, s)
-                size += 1
-            else:
-                _sift_up(keys, nodes, slot, slot[s], key, s)
+            size = _push(indptr, indices, data, keys, nodes, slot, size, key, s, False)
     while size > 0:
         u = nodes[0]
         du = dist[u]
@@ -377,19 +377,7 @@ def _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key
                 dist[v] = nd
                 if want_pred:
                     pred[v] = u
-                at = slot[v]
-                if at < 0:
-                    if prefetch:
-                        first, last = indptr[v], indptr[v + 1] - 1
-                        _prefetch(indices, first)
-                        _prefetch(indices, last)
-                        _prefetch(data, first)
-                        _prefetch(data, first + 8)
-                        _prefetch(data, last)
-                    _sift_up(keys, nodes, slot, size, key, v)
-                    size += 1
-                else:
-                    _sift_up(keys, nodes, slot, at, key, v)
+                size = _push(indptr, indices, data, keys, nodes, slot, size, key, v, prefetch)
     # States pruned by their key never got a distance; a state whose key passed is exact.
     return dist, pred
 
