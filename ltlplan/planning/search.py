@@ -372,6 +372,12 @@ class _Component:
         return cost, (p, entry, fwd_pred, to_p, closing)
 
 
+def _rows_work(graph: sp.csr_matrix, rows: np.ndarray) -> float:
+    """The steps of a loop over the entries of ``rows`` (their entries, plus one per row), for
+    :mod:`ltlplan._jit`'s choice between the Python and the compiled loop."""
+    return float(graph.indptr[rows + 1].sum() - graph.indptr[rows].sum()) + len(rows)
+
+
 def _induced(graph: sp.csr_matrix, members: np.ndarray, labels: np.ndarray,
              position: np.ndarray) -> sp.csr_matrix:
     """The subgraph induced by ``members``, all the states whose entry of ``labels`` is that of
@@ -385,9 +391,8 @@ def _induced(graph: sp.csr_matrix, members: np.ndarray, labels: np.ndarray,
     from ltlplan.planning import _kernels
 
     n = len(members)
-    work = float(graph.indptr[members + 1].sum() - graph.indptr[members].sum()) + n
-    indptr, indices, data = _kernels.induced_rows.run(work, graph.indptr, graph.indices, graph.data, members,
-                                                      labels, position)
+    indptr, indices, data = _kernels.induced_rows.run(_rows_work(graph, members), graph.indptr, graph.indices,
+                                                      graph.data, members, labels, position)
     if len(indices) >= 2**31 - 1:
         raise MemoryError(f"a product component of {len(indices):,} edges is beyond the search's int32 "
                           "indices")
@@ -490,9 +495,8 @@ def _initial_bounds(product: ProductGraph, distance: np.ndarray, scc: np.ndarray
     comp_min[listed] = np.minimum.reduceat(distance[by_component], starts[listed])
     slot = np.full(graph.shape[0], -1, dtype=np.int64)
     slot[candidates] = np.arange(len(candidates))
-    out_min, in_min = _kernels.cheapest_edges_inside.run(
-        float(graph.indptr[by_component + 1].sum() - graph.indptr[by_component].sum()) + len(by_component),
-        graph.indptr, graph.indices, graph.data, scc, slot, by_component)
+    out_min, in_min = _kernels.cheapest_edges_inside.run(_rows_work(graph, by_component), graph.indptr,
+                                                         graph.indices, graph.data, scc, slot, by_component)
     return np.maximum(distance[candidates], comp_min[scc[candidates]] + out_min + in_min)
 
 
