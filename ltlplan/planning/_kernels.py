@@ -232,6 +232,16 @@ def _sift_down(keys, nodes, slot, size, key, node):  # pragma: no cover - compil
 
 
 @kernel(inline=True)
+def _pop(keys, nodes, slot, size):  # pragma: no cover - compiled
+    """Remove the heap's root (its state's ``slot`` becomes −1) and return the heap's new size."""
+    slot[nodes[0]] = -1
+    size -= 1
+    if size > 0:
+        _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
+    return size
+
+
+@kernel(inline=True)
 def _push(indptr, indices, data, keys, nodes, slot, size, key, v, prefetch):  # pragma: no cover - compiled
     """Put state v in the heap at ``key``, or lower its key there (a smaller key only moves up); return the
     heap's size. A state entering the heap has its row fetched ahead (``prefetch``): it is scanned when v
@@ -278,10 +288,7 @@ def _resume(indptr, indices, data, dist, pred, keys, nodes, slot, size, limit, s
             break
         u = nodes[0]
         du = keys[0]
-        slot[u] = -1
-        size -= 1
-        if size > 0:
-            _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
+        size = _pop(keys, nodes, slot, size)
         for e in range(indptr[u], indptr[u + 1]):
             v = indices[e]
             nd = du + data[e]
@@ -363,10 +370,7 @@ def _guided(indptr, indices, data, at_pos, sources, start, limit, potential, key
         du = dist[u]
         if u == target:
             break
-        slot[u] = -1
-        size -= 1
-        if size > 0:
-            _sift_down(keys, nodes, slot, size, keys[size], nodes[size])
+        size = _pop(keys, nodes, slot, size)
         for e in range(indptr[u], indptr[u + 1]):
             v = indices[e]
             nd = du + (data[at_pos[e]] if by_pos else data[e])
